@@ -1,0 +1,21 @@
+//! exo_core: simulation of a lower-extremity exoskeleton squatting, for reinforcement learning.
+//!
+//! A URDF model ([`model`]) becomes a Rapier multibody world ([`world`]) driven by the paper's
+//! PD law ([`control`]); four force sensors per foot give the centre of pressure ([`cop`]).
+#![warn(missing_docs)]
+
+pub mod control;
+pub mod cop;
+pub mod error;
+pub mod model;
+pub mod names;
+
+pub use error::{ExoError, Result};
+pub use model::Model;
+pub mod kinematics;
+pub mod world;
+
+#[cfg(test)]
+pub(crate) fn test_model() -> Model {
+    Model::bundled_exo().expect("urdf/exo.urdf loads")
+}

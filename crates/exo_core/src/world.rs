@@ -1,0 +1,428 @@
+//! The Rapier world of one exoskeleton: a reduced-coordinate multibody with a floating pelvis on
+//! flat ground, driven by the PD law with implicit damping, read out through its foot sensors.
+
+use crate::control::{PdGains, StablePd};
+use crate::cop::{cop, Cop};
+use crate::error::{ExoError, Result};
+use crate::kinematics::{link_poses, origin_iso};
+use crate::model::{JointKind, Model, Shape, Solid};
+use crate::names::{NUM_FEET, NUM_JOINTS, SENSORS_PER_FOOT};
+use rapier3d::na::{Isometry3, Vector3};
+use rapier3d::prelude::*;
+use std::sync::Arc;
+
+/// Collision group of the ground.
+const GROUND: Group = Group::GROUP_1;
+/// Collision group of the robot's bodies (they touch the ground only).
+const ROBOT: Group = Group::GROUP_2;
+
+/// Below this total normal force (N) a foot counts as unloaded and its CoP is its centre.
+pub const MIN_FOOT_FORCE: f64 = 1.0;
+
+/// Everything needed to build one world besides the model. Defaults are the paper's values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldParams {
+    /// Physics time step, s (paper: 1/900).
+    pub dt: f64,
+    /// Rapier solver iterations per step. Rapier's iterations are substeps, so 1 keeps the true
+    /// integration rate at 1/dt.
+    pub solver_iterations: usize,
+    /// Gravitational acceleration, m/s² (pointing down, -z).
+    pub gravity: f64,
+    /// Coulomb friction coefficient between sensors and ground.
+    pub friction: f64,
+    /// PD gains.
+    pub gains: PdGains,
+    /// Motor strength per actuated joint: scales the URDF effort limit.
+    pub strength: [f64; NUM_JOINTS],
+    /// Reflected rotor inertia added to each actuated joint, kg·m². 0.01 is the order of the
+    /// drives' value and keeps explicit PD stiffness stable on the light ankle links.
+    pub armature: f64,
+    /// Per-link mass scale ([`Model::links`] order); empty means 1.
+    pub mass_scale: Vec<f64>,
+    /// Per-link inertia scale; empty means 1.
+    pub inertia_scale: Vec<f64>,
+    /// Per-link scale of the centre-of-mass offset from the link origin; empty means 1.
+    pub com_scale: Vec<f64>,
+    /// Hold the pelvis fixed in space (a test rig) instead of floating.
+    pub fixed_root: bool,
+}
+
+impl Default for WorldParams {
+    fn default() -> Self {
+        Self {
+            dt: 1.0 / 900.0,
+            solver_iterations: 1,
+            gravity: 9.81,
+            friction: 1.0,
+            gains: PdGains { kp: 900.0, kv: 40.0 },
+            strength: [1.0; NUM_JOINTS],
+            armature: 0.01,
+            mass_scale: Vec::new(),
+            inertia_scale: Vec::new(),
+            com_scale: Vec::new(),
+            fixed_root: false,
+        }
+    }
+}
+
+/// An actuated joint as the world sees it.
+#[derive(Clone, Copy, Debug)]
+struct Actuator {
+    /// Multibody link index of the joint's child.
+    link: usize,
+    /// Index of its DoF in the generalized coordinates.
+    dof: usize,
+    parent: RigidBodyHandle,
+    child: RigidBodyHandle,
+    /// Joint axis in the child link frame.
+    axis: Vector,
+    /// Torque limit, N·m.
+    limit: f64,
+}
+
+/// One simulated exoskeleton on flat ground.
+pub struct ExoWorld {
+    world: PhysicsWorld,
+    model: Arc<Model>,
+    bodies: Vec<RigidBodyHandle>,
+    masses: Vec<f64>,
+    multibody: MultibodyJointHandle,
+    actuators: [Actuator; NUM_JOINTS],
+    ground: ColliderHandle,
+    sensors: [[ColliderHandle; SENSORS_PER_FOOT]; NUM_FEET],
+    body_colliders: Vec<ColliderHandle>,
+    gains: PdGains,
+    splits: [StablePd; NUM_JOINTS],
+    torque: [f64; NUM_JOINTS],
+    time: f64,
+}
+
+fn vec3(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x as Real, v.y as Real, v.z as Real)
+}
+
+fn pose(iso: &Isometry3<f64>) -> Pose {
+    let q = iso.rotation.quaternion();
+    Pose::from_parts(vec3(&iso.translation.vector), Rotation::from_xyzw(q.i as Real, q.j as Real, q.k as Real, q.w as Real))
+}
+
+fn to_iso(p: &Pose) -> Isometry3<f64> {
+    use rapier3d::na::{Quaternion, Translation3, UnitQuaternion};
+    let r = p.rotation;
+    Isometry3::from_parts(
+        Translation3::new(p.translation.x as f64, p.translation.y as f64, p.translation.z as f64),
+        UnitQuaternion::from_quaternion(Quaternion::new(r.w as f64, r.x as f64, r.y as f64, r.z as f64)),
+    )
+}
+
+fn collider(solid: &Solid) -> ColliderBuilder {
+    let b = match solid.shape {
+        Shape::Cuboid { half } => ColliderBuilder::cuboid(half[0] as Real, half[1] as Real, half[2] as Real),
+        Shape::Cylinder { radius, half_length } => ColliderBuilder::capsule_z((half_length - radius).max(0.0) as Real, radius as Real),
+        Shape::Ball { radius } => ColliderBuilder::ball(radius as Real),
+    };
+    b.position(pose(&origin_iso(&solid.origin))).density(0.0)
+}
+
+fn scale(v: &[f64], i: usize) -> f64 {
+    v.get(i).copied().unwrap_or(1.0)
+}
+
+impl ExoWorld {
+    /// Builds the world with the robot at `root` (pelvis pose, world frame) and joint angles `q`.
+    pub fn new(model: Arc<Model>, params: &WorldParams, root: &Isometry3<f64>, q: &[f64; NUM_JOINTS]) -> Result<Self> {
+        let n = model.links.len();
+        for (name, v) in [("mass_scale", &params.mass_scale), ("inertia_scale", &params.inertia_scale), ("com_scale", &params.com_scale)] {
+            if !v.is_empty() && v.len() != n {
+                return Err(ExoError::Config(format!("{name} has {} entries for {n} links", v.len())));
+            }
+            if v.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+                return Err(ExoError::Config(format!("{name} entries must be positive and finite")));
+            }
+        }
+        if !(params.dt > 0.0 && params.dt.is_finite()) || params.solver_iterations == 0 {
+            return Err(ExoError::Config("dt must be positive and solver_iterations at least 1".into()));
+        }
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -params.gravity as Real);
+        world.integration_parameters.dt = params.dt as Real;
+        world.integration_parameters.num_solver_iterations = params.solver_iterations;
+
+        let ground_body = world.insert_body(RigidBodyBuilder::fixed());
+        let ground = world.insert_collider(
+            ColliderBuilder::cuboid(50.0, 50.0, 0.5)
+                .translation(Vector::new(0.0, 0.0, -0.5))
+                .friction(params.friction as Real)
+                .collision_groups(InteractionGroups::new(GROUND, ROBOT, InteractionTestMode::And)),
+            Some(ground_body),
+        );
+
+        // Bodies at their zero-angle poses; the multibody places them at `q` below.
+        let zero = link_poses(&model, root, &[0.0; NUM_JOINTS]);
+        let mut bodies = Vec::with_capacity(n);
+        let mut masses = Vec::with_capacity(n);
+        let mut body_colliders = Vec::new();
+        let robot_groups = InteractionGroups::new(ROBOT, GROUND, InteractionTestMode::And);
+        for (i, link) in model.links.iter().enumerate() {
+            let mass = link.mass * scale(&params.mass_scale, i);
+            let k = scale(&params.inertia_scale, i) * scale(&params.mass_scale, i);
+            let c = scale(&params.com_scale, i);
+            let inertia = Matrix::from_cols_array(&[
+                (link.inertia[0][0] * k) as Real, (link.inertia[1][0] * k) as Real, (link.inertia[2][0] * k) as Real,
+                (link.inertia[0][1] * k) as Real, (link.inertia[1][1] * k) as Real, (link.inertia[2][1] * k) as Real,
+                (link.inertia[0][2] * k) as Real, (link.inertia[1][2] * k) as Real, (link.inertia[2][2] * k) as Real,
+            ]);
+            let com = Vector::new((link.com[0] * c) as Real, (link.com[1] * c) as Real, (link.com[2] * c) as Real);
+            let body_type = if i == 0 && params.fixed_root { RigidBodyType::Fixed } else { RigidBodyType::Dynamic };
+            let rb = RigidBodyBuilder::new(body_type)
+                .pose(pose(&zero[i]))
+                .additional_mass_properties(MassProperties::with_inertia_matrix(com, mass as Real, inertia))
+                .can_sleep(false)
+                .ccd_enabled(false);
+            let h = world.insert_body(rb);
+            for solid in &link.collisions {
+                body_colliders.push(world.insert_collider(collider(solid).collision_groups(robot_groups), Some(h)));
+            }
+            bodies.push(h);
+            masses.push(mass);
+        }
+        let mut sensors = [[ground; SENSORS_PER_FOOT]; NUM_FEET];
+        for (f, &foot) in model.feet.iter().enumerate() {
+            for (s, sensor) in model.sensors[f].iter().enumerate() {
+                let c = ColliderBuilder::ball(sensor.radius as Real)
+                    .translation(Vector::new(sensor.centre[0] as Real, sensor.centre[1] as Real, sensor.centre[2] as Real))
+                    .density(0.0)
+                    .friction(params.friction as Real)
+                    .collision_groups(robot_groups);
+                sensors[f][s] = world.insert_collider(c, Some(bodies[foot]));
+            }
+        }
+
+        let mut multibody = None;
+        for j in &model.joints {
+            let frame1 = origin_iso(&j.origin);
+            let joint = match j.kind {
+                JointKind::Revolute => {
+                    let axis = Vector::new(j.axis[0] as Real, j.axis[1] as Real, j.axis[2] as Real);
+                    let basis = Pose::from_rotation(GenericJoint::complete_ang_frame(axis));
+                    GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                        .local_frame1(pose(&frame1) * basis)
+                        .local_frame2(basis)
+                        .limits(JointAxis::AngX, [j.limits[0] as Real, j.limits[1] as Real])
+                        .contacts_enabled(false)
+                        .build()
+                }
+                JointKind::Fixed => GenericJointBuilder::new(JointAxesMask::LOCKED_FIXED_AXES)
+                    .local_frame1(pose(&frame1))
+                    .contacts_enabled(false)
+                    .build(),
+            };
+            let h = world
+                .insert_multibody_joint(bodies[j.parent], bodies[j.child], joint)
+                .ok_or_else(|| ExoError::UrdfModel { path: model.source.clone(), reason: format!("joint `{}` closes a loop", j.name) })?;
+            multibody.get_or_insert(h);
+        }
+        let multibody = multibody.ok_or_else(|| ExoError::UrdfModel { path: model.source.clone(), reason: "no joints".into() })?;
+
+        let mut actuators = [Actuator { link: 0, dof: 0, parent: ground_body, child: ground_body, axis: Vector::X, limit: 0.0 }; NUM_JOINTS];
+        {
+            let (mb, _) = world.multibody_joints.get_mut_internal(multibody).expect("multibody just built");
+            mb.set_self_contacts_enabled(false);
+            mb.damping_mut().fill(0.0);
+            for (k, &ji) in model.actuated.iter().enumerate() {
+                let j = &model.joints[ji];
+                let link = mb.links().position(|l| l.rigid_body_handle() == bodies[j.child]).expect("actuated link in multibody");
+                let dof = mb.link(link).expect("link").assembly_id();
+                mb.armature_mut()[dof] = params.armature as Real;
+                actuators[k] = Actuator {
+                    link,
+                    dof,
+                    parent: bodies[j.parent],
+                    child: bodies[j.child],
+                    axis: Vector::new(j.axis[0] as Real, j.axis[1] as Real, j.axis[2] as Real),
+                    limit: j.effort * params.strength[k],
+                };
+            }
+            let disp: Vec<Real> = {
+                let mut d = vec![0.0; mb.ndofs()];
+                for (k, a) in actuators.iter().enumerate() {
+                    d[a.dof] = q[k] as Real;
+                }
+                d
+            };
+            mb.apply_displacements(&disp);
+            mb.forward_kinematics(&world.bodies, true);
+            mb.update_rigid_bodies(&mut world.bodies, true);
+        }
+        Ok(Self {
+            world,
+            model,
+            bodies,
+            masses,
+            multibody,
+            actuators,
+            ground,
+            sensors,
+            body_colliders,
+            gains: params.gains,
+            splits: [StablePd { explicit: 0.0, damping: 0.0 }; NUM_JOINTS],
+            torque: [0.0; NUM_JOINTS],
+            time: 0.0,
+        })
+    }
+
+    /// The model this world was built from.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Simulated time since the world was built, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Physics time step, s.
+    pub fn dt(&self) -> f64 {
+        self.world.integration_parameters.dt as f64
+    }
+
+    /// Link masses actually simulated (after randomization), kg.
+    pub fn masses(&self) -> &[f64] {
+        &self.masses
+    }
+
+    /// Total simulated mass, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.masses.iter().sum()
+    }
+
+    fn multibody(&self) -> &Multibody {
+        self.world.multibody_joints.get(self.multibody).expect("multibody").0
+    }
+
+    /// Actuated joint angles, rad, [`crate::names::JOINTS`] order.
+    pub fn joint_positions(&self) -> [f64; NUM_JOINTS] {
+        let mb = self.multibody();
+        self.actuators.map(|a| mb.link(a.link).expect("link").joint().coords()[3] as f64)
+    }
+
+    /// Actuated joint velocities, rad/s.
+    pub fn joint_velocities(&self) -> [f64; NUM_JOINTS] {
+        let v = self.multibody().generalized_velocity();
+        self.actuators.map(|a| v[a.dof] as f64)
+    }
+
+    /// Torques applied during the last physics step, N·m.
+    pub fn torques(&self) -> [f64; NUM_JOINTS] {
+        self.torque
+    }
+
+    /// World pose of link `i` ([`Model::links`] order).
+    pub fn link_pose(&self, i: usize) -> Isometry3<f64> {
+        to_iso(self.world.bodies[self.bodies[i]].position())
+    }
+
+    /// Linear and angular velocity of link `i`'s centre of mass, world frame (m/s, rad/s).
+    pub fn link_velocity(&self, i: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let rb = &self.world.bodies[self.bodies[i]];
+        let (l, a) = (rb.linvel(), rb.angvel());
+        (Vector3::new(l.x as f64, l.y as f64, l.z as f64), Vector3::new(a.x as f64, a.y as f64, a.z as f64))
+    }
+
+    /// Whole-system centre of mass, world frame, m.
+    pub fn centre_of_mass(&self) -> Vector3<f64> {
+        let mut sum = Vector3::zeros();
+        for (h, m) in self.bodies.iter().zip(&self.masses) {
+            let c = self.world.bodies[*h].center_of_mass();
+            sum += *m * Vector3::new(c.x as f64, c.y as f64, c.z as f64);
+        }
+        sum / self.total_mass()
+    }
+
+    /// Adds a force (N, world frame) at the centre of mass of link `i` for the next physics step.
+    pub fn add_force(&mut self, i: usize, force: &Vector3<f64>) {
+        self.world.bodies[self.bodies[i]].add_force(vec3(force), false);
+    }
+
+    /// Advances one physics step with PD targets `targets` (rad). Forces added with
+    /// [`Self::add_force`] act during this step and are then cleared.
+    pub fn step(&mut self, targets: &[f64; NUM_JOINTS]) {
+        let q = self.joint_positions();
+        let v = self.joint_velocities();
+        {
+            let (mb, _) = self.world.multibody_joints.get_mut_internal(self.multibody).expect("multibody");
+            for (k, a) in self.actuators.iter().enumerate() {
+                self.splits[k] = StablePd::split(self.gains, targets[k], q[k], v[k], a.limit);
+                mb.damping_mut()[a.dof] = self.splits[k].damping as Real;
+            }
+        }
+        for (k, a) in self.actuators.iter().enumerate() {
+            let child = &mut self.world.bodies[a.child];
+            let axis = child.position().rotation * a.axis;
+            let torque = axis * self.splits[k].explicit as Real;
+            child.add_torque(torque, false);
+            self.world.bodies[a.parent].add_torque(-torque, false);
+        }
+        self.world.step();
+        for h in &self.bodies {
+            let rb = &mut self.world.bodies[*h];
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+        }
+        let v_after = self.joint_velocities();
+        for k in 0..NUM_JOINTS {
+            self.torque[k] = self.splits[k].applied(v_after[k]);
+        }
+        self.time += self.dt();
+    }
+
+    /// Force (N, world frame) the ground exerted on collider `c` over the last step:
+    /// the contact impulses of the step divided by `dt`.
+    fn ground_force(&self, c: ColliderHandle) -> Vector3<f64> {
+        let Some(pair) = self.world.narrow_phase.contact_pair(self.ground, c) else {
+            return Vector3::zeros();
+        };
+        // The impulses act on collider1 along -normal (normal points from collider1 to collider2).
+        let sign: Real = if pair.collider1 == c { -1.0 } else { 1.0 };
+        let mut impulse = Vector::ZERO;
+        for m in pair.solver_manifolds() {
+            for p in &m.points {
+                impulse += sign * (m.data.normal * p.data.impulse) + p.data.warmstart_tangent_world * -sign;
+            }
+        }
+        let f = impulse / self.world.integration_parameters.dt;
+        Vector3::new(f.x as f64, f.y as f64, f.z as f64)
+    }
+
+    /// Each sensor's force over the last step in its foot's frame, N: `[foot][sensor][xyz]`.
+    pub fn sensor_forces(&self) -> [[[f64; 3]; SENSORS_PER_FOOT]; NUM_FEET] {
+        let mut out = [[[0.0; 3]; SENSORS_PER_FOOT]; NUM_FEET];
+        for f in 0..NUM_FEET {
+            let rot = self.link_pose(self.model.feet[f]).rotation;
+            for s in 0..SENSORS_PER_FOOT {
+                let local = rot.inverse() * self.ground_force(self.sensors[f][s]);
+                out[f][s] = [local.x, local.y, local.z];
+            }
+        }
+        out
+    }
+
+    /// Per-foot CoP from the sensor forces, foot frame (the sole plane of the sensors).
+    /// An unloaded foot reports its geometric centre with `loaded = false`.
+    pub fn cops(&self) -> [Cop; NUM_FEET] {
+        let forces = self.sensor_forces();
+        std::array::from_fn(|f| {
+            let points: [[f64; 3]; SENSORS_PER_FOOT] = self.model.sensors[f].map(|s| s.sole_point());
+            let centre = self.model.foot_centre(f);
+            cop(&points, &forces[f], centre[2], MIN_FOOT_FORCE, centre)
+        })
+    }
+
+    /// Whether any robot collider other than the foot sensors touches the ground.
+    pub fn body_touches_ground(&self) -> bool {
+        self.body_colliders.iter().any(|c| {
+            self.world.narrow_phase.contact_pair(self.ground, *c).is_some_and(|p| p.has_any_active_contact())
+        })
+    }
+}
