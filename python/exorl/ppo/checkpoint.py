@@ -1,0 +1,104 @@
+"""Checkpoints: a dict of tensors, dicts, lists, numbers and strings, written atomically and read
+back with ``torch.load(weights_only=True)``.
+
+Keys written by the runner: ``model``, ``obs_normalizer``, ``optimizer`` (state_dicts),
+``global_step`` (env samples so far), ``num_updates``, ``timings`` (``sample_s``, ``update_s``),
+``config`` (``PPOConfig.to_dict()``), ``obs_dim``, ``action_dim``.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import re
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from .config import PPOConfig
+from .models import ActorCritic
+from .normalizer import ObsNormalizer
+
+CHECKPOINT_GLOB = "model_*.pt"
+REQUIRED_KEYS = ("model", "obs_normalizer", "config", "obs_dim", "action_dim")
+
+
+class CheckpointError(Exception):
+    """A checkpoint is missing, unreadable, incomplete or made for other observation/action sizes."""
+
+
+def checkpoint_name(num_updates: int) -> str:
+    """File name of the checkpoint taken after ``num_updates`` updates, e.g. ``model_000050.pt``."""
+    return f"model_{num_updates:06d}.pt"
+
+
+def save_checkpoint(path: str | os.PathLike, data: dict[str, Any]) -> Path:
+    """Write ``data`` to ``path`` atomically: a temporary file in the same folder, fsync, then
+    ``os.replace``, so a reader sees the old file or the new one, never half of one."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            torch.save(data, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    dir_fd = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)
+    return path
+
+
+def load_checkpoint(path: str | os.PathLike, obs_dim: int | None = None, action_dim: int | None = None,
+                    map_location: str | torch.device = "cpu") -> dict[str, Any]:
+    """Read a checkpoint with ``weights_only=True``; raise ``CheckpointError`` if the file is
+    missing or unreadable, lacks a required key, or was made for another ``obs_dim``/``action_dim``
+    (checked when given)."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"no checkpoint at {path}")
+    try:
+        data = torch.load(path, map_location=map_location, weights_only=True)
+    except (pickle.UnpicklingError, RuntimeError, EOFError) as e:
+        raise CheckpointError(f"cannot read checkpoint {path}: {e}") from e
+    missing = [k for k in REQUIRED_KEYS if not isinstance(data, dict) or k not in data]
+    if missing:
+        raise CheckpointError(f"checkpoint {path} lacks {', '.join(missing)}")
+    for name, want in (("obs_dim", obs_dim), ("action_dim", action_dim)):
+        if want is not None and data[name] != want:
+            raise CheckpointError(
+                f"checkpoint {path} has {name} {data[name]}, the environment has {want}")
+    return data
+
+
+def latest_checkpoint(out_dir: str | os.PathLike) -> Path | None:
+    """The ``model_<updates>.pt`` in ``out_dir`` with the most updates, or None if there is none."""
+    def updates(p: Path) -> int:
+        m = re.fullmatch(r"model_(\d+)\.pt", p.name)
+        return int(m.group(1)) if m else -1
+    found = [p for p in Path(out_dir).glob(CHECKPOINT_GLOB) if updates(p) >= 0]
+    return max(found, key=updates, default=None)
+
+
+def load_policy(path: str | os.PathLike, obs_dim: int | None = None, action_dim: int | None = None,
+                map_location: str | torch.device = "cpu"
+                ) -> tuple[ActorCritic, ObsNormalizer, PPOConfig]:
+    """Rebuild the trained networks for evaluation: (model in eval mode, frozen normaliser, config).
+    Act with ``model.act_deterministic(normalizer(obs))``, obs (B, D) -> (B, A)."""
+    data = load_checkpoint(path, obs_dim, action_dim, map_location)
+    cfg = PPOConfig.from_dict(data["config"])
+    model = ActorCritic(data["obs_dim"], data["action_dim"], cfg.actor_hidden, cfg.critic_hidden,
+                        cfg.init_log_std).to(map_location)
+    model.load_state_dict(data["model"])
+    normalizer = ObsNormalizer(data["obs_dim"], clip=cfg.obs_clip).to(map_location)
+    normalizer.load_state_dict(data["obs_normalizer"])
+    normalizer.frozen = True
+    return model.eval(), normalizer, cfg

@@ -1,0 +1,271 @@
+"""Training loop: collect rollouts from a gymnasium vector env, update PPO, log, checkpoint, resume.
+
+The env must autoreset in SAME_STEP mode (gymnasium 1.x): when an episode ends, ``step`` returns the
+first observation of the next one and the last one in ``infos["final_obs"]`` (masked by
+``infos["_final_obs"]``). ``N`` is the number of envs, ``D`` the observation size, ``A`` the action size.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections import deque
+from pathlib import Path
+from typing import Any, Sequence
+
+import gymnasium as gym
+import numpy as np
+import torch
+from torch.utils.tensorboard import SummaryWriter
+from tqdm import tqdm
+
+from .algorithm import PPO
+from .checkpoint import CheckpointError, checkpoint_name, latest_checkpoint, load_checkpoint, save_checkpoint
+from .config import PPOConfig
+from .models import ActorCritic
+from .normalizer import ObsNormalizer
+from .storage import RolloutStorage
+
+REWARD_TERMS = ("p", "v", "e", "root", "com", "cop", "torque")
+"""Names of the columns of ``infos["reward_terms"]`` (N, 7), logged as ``reward/<name>``."""
+
+
+class EpisodeTracker:
+    """Running return and length per env, and the last ``window`` finished episodes."""
+
+    def __init__(self, num_envs: int, window: int = 100) -> None:
+        self.returns = np.zeros(num_envs)
+        self.lengths = np.zeros(num_envs, dtype=np.int64)
+        self.finished: deque[tuple[float, int, bool]] = deque(maxlen=window)
+
+    def step(self, rewards: np.ndarray, done: np.ndarray, fell: np.ndarray) -> None:
+        """Add one step: rewards (N,), done (N,) bool (terminated or truncated), fell (N,) bool."""
+        self.returns += rewards
+        self.lengths += 1
+        for i in np.flatnonzero(done):
+            self.finished.append((float(self.returns[i]), int(self.lengths[i]), bool(fell[i])))
+        self.returns[done] = 0.0
+        self.lengths[done] = 0
+
+    def stats(self) -> dict[str, float]:
+        """Means over the window: ``return``, ``length``, ``fall_rate``; empty before any episode ends."""
+        if not self.finished:
+            return {}
+        ret, length, fell = np.array(self.finished, dtype=np.float64).T
+        return {"return": float(ret.mean()), "length": float(length.mean()), "fall_rate": float(fell.mean())}
+
+
+class OnPolicyRunner:
+    """PPO on a ``gymnasium.vector.VectorEnv`` with running observation normalisation.
+
+    Checkpoints ``out_dir/model_<updates>.pt`` every ``save_every`` updates and at the end
+    (also on Ctrl-C); TensorBoard event files go to ``out_dir`` too.
+
+    Args:
+        env: vector env with Box observation (D,) and Box action (A,) spaces, SAME_STEP autoreset,
+            ``cfg.num_envs`` envs. Actions are clipped to the action space's bounds before stepping.
+        cfg: PPO hyper-parameters.
+        out_dir: run folder.
+        device: torch device for the networks and the rollout buffer.
+        torch_threads: ``torch.set_num_threads`` value; keep it small so the env's own threads get
+            the remaining cores.
+        save_every: checkpoint interval in updates.
+        progress: show a tqdm progress bar.
+        reward_terms: names of the columns of ``infos["reward_terms"]`` when the env reports it.
+    """
+
+    def __init__(self, env: gym.vector.VectorEnv, cfg: PPOConfig, out_dir: str | os.PathLike, *,
+                 device: str | torch.device = "cpu", torch_threads: int = 1, save_every: int = 50,
+                 progress: bool = True, reward_terms: Sequence[str] = REWARD_TERMS) -> None:
+        mode = env.metadata.get("autoreset_mode")
+        if mode is not None and mode != gym.vector.AutoresetMode.SAME_STEP:
+            raise ValueError(f"the env autoresets in mode {mode}; the runner needs SAME_STEP")
+        if env.num_envs != cfg.num_envs:
+            raise ValueError(f"the env has {env.num_envs} envs, the config's num_envs is {cfg.num_envs}")
+        torch.set_num_threads(torch_threads)
+        torch.manual_seed(cfg.seed)
+        self.env = env
+        self.cfg = cfg
+        self.out_dir = Path(out_dir)
+        self.device = torch.device(device)
+        self.save_every = save_every
+        self.progress = progress
+        self.reward_terms = tuple(reward_terms)
+        self.obs_dim = int(np.prod(env.single_observation_space.shape))
+        self.action_dim = int(np.prod(env.single_action_space.shape))
+        self.action_low = env.single_action_space.low
+        self.action_high = env.single_action_space.high
+
+        self.model = ActorCritic(self.obs_dim, self.action_dim, cfg.actor_hidden, cfg.critic_hidden,
+                                 cfg.init_log_std).to(self.device)
+        self.normalizer = ObsNormalizer(self.obs_dim, clip=cfg.obs_clip).to(self.device)
+        self.ppo = PPO(self.model, cfg)
+        self.storage = RolloutStorage(cfg.num_steps, cfg.num_envs, self.obs_dim, self.action_dim, self.device)
+        self.episodes = EpisodeTracker(cfg.num_envs)
+        self.global_step = 0
+        """Env samples (all envs) used in completed updates."""
+        self.num_updates = 0
+        """Completed PPO updates."""
+        self.timings = {"sample_s": 0.0, "env_s": 0.0, "update_s": 0.0}
+        """Cumulative wall time: rollouts (``sample_s``, of which ``env_s`` inside ``env.step``) and
+        GAE + PPO updates (``update_s``); carried over on resume."""
+
+    # ## Checkpoints
+
+    def save(self) -> Path:
+        """Write ``out_dir/model_<num_updates>.pt`` atomically and return its path."""
+        return save_checkpoint(self.out_dir / checkpoint_name(self.num_updates), {
+            "model": self.model.state_dict(),
+            "obs_normalizer": self.normalizer.state_dict(),
+            "optimizer": self.ppo.optimizer.state_dict(),
+            "global_step": self.global_step,
+            "num_updates": self.num_updates,
+            "timings": dict(self.timings),
+            "config": self.cfg.to_dict(),
+            "obs_dim": self.obs_dim,
+            "action_dim": self.action_dim,
+        })
+
+    def load(self, path: str | os.PathLike | None = None) -> Path:
+        """Restore networks, normaliser, optimiser (with its learning rate), step counters and
+        timings from ``path`` (default: the latest checkpoint in ``out_dir``); raise
+        ``CheckpointError`` when there is none or it does not fit this env and config."""
+        if path is None:
+            path = latest_checkpoint(self.out_dir)
+            if path is None:
+                raise CheckpointError(f"no checkpoint to resume from in {self.out_dir}")
+        data = load_checkpoint(path, self.obs_dim, self.action_dim, self.device)
+        try:
+            self.model.load_state_dict(data["model"])
+            self.normalizer.load_state_dict(data["obs_normalizer"])
+            self.ppo.optimizer.load_state_dict(data["optimizer"])
+        except (RuntimeError, KeyError, ValueError) as e:
+            raise CheckpointError(f"checkpoint {path} does not fit this model: {e}") from e
+        self.global_step = int(data["global_step"])
+        self.num_updates = int(data["num_updates"])
+        self.timings.update(data["timings"])
+        return Path(path)
+
+    # ## Training
+
+    def _normalize(self, obs: np.ndarray) -> torch.Tensor:
+        """Update the normaliser with ``obs`` (N, D) and return it normalised on the device."""
+        x = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
+        self.normalizer.update(x)
+        return self.normalizer(x)
+
+    @torch.no_grad()
+    def _final_values(self, infos: dict[str, Any], time_out: np.ndarray) -> torch.Tensor:
+        """``V(final_obs)`` (N,) for envs cut by the time limit (``time_out`` (N,) bool), else 0."""
+        values = torch.zeros(self.cfg.num_envs, device=self.device)
+        if time_out.any():
+            final = np.stack(infos["final_obs"][time_out]).astype(np.float32)
+            x = self.normalizer(torch.as_tensor(final, device=self.device))
+            values[torch.as_tensor(time_out, device=self.device)] = self.model.value(x)
+        return values
+
+    @torch.no_grad()
+    def _rollout(self, obs: torch.Tensor) -> tuple[torch.Tensor, dict[str, float]]:
+        """Fill the storage from normalised ``obs`` (N, D); return the next normalised obs and the
+        per-step means of the reward and of each reward term."""
+        self.storage.clear()
+        sums = np.zeros(len(self.reward_terms))
+        reward_sum = 0.0
+        for _ in range(self.cfg.num_steps):
+            actions, log_probs, values = self.model.act(obs)
+            env_actions = np.clip(actions.cpu().numpy(), self.action_low, self.action_high)
+            t0 = time.perf_counter()
+            next_obs, rewards, terminated, truncated, infos = self.env.step(env_actions)
+            self.timings["env_s"] += time.perf_counter() - t0
+            done = terminated | truncated
+            fell = terminated | np.asarray(infos.get("fell", False), dtype=bool)
+            self.episodes.step(rewards, done, fell & done)
+            reward_sum += float(np.mean(rewards))
+            if "reward_terms" in infos:
+                sums += np.asarray(infos["reward_terms"]).mean(0)
+            self.storage.insert(
+                obs, actions, log_probs, values,
+                torch.as_tensor(rewards, dtype=torch.float32, device=self.device),
+                torch.as_tensor(terminated, device=self.device),
+                torch.as_tensor(truncated, device=self.device),
+                self._final_values(infos, truncated & ~terminated))
+            obs = self._normalize(next_obs)
+        means = {"reward/total": reward_sum / self.cfg.num_steps}
+        if "reward_terms" in infos:
+            means |= {f"reward/{n}": s / self.cfg.num_steps for n, s in zip(self.reward_terms, sums)}
+        return obs, means
+
+    def learn(self) -> dict[str, Any]:
+        """Train until ``cfg.total_steps`` samples (continuing from the counters after ``load``).
+        Ctrl-C stops after saving a checkpoint.
+
+        Returns:
+            ``global_step``, ``num_updates``, ``interrupted``, ``checkpoint`` (path), the timings
+            (``sample_s``, ``env_s``, ``update_s``, ``sample_fraction``), the last update's losses and
+            the episode statistics of the last 100 episodes (``return``, ``length``, ``fall_rate``).
+        """
+        cfg = self.cfg
+        torch.manual_seed(cfg.seed + self.num_updates)
+        writer = SummaryWriter(str(self.out_dir))
+        bar = tqdm(total=cfg.total_steps, initial=self.global_step, unit="sample", dynamic_ncols=True,
+                   disable=not self.progress)
+        obs_np, _ = self.env.reset(seed=cfg.seed + self.num_updates)
+        obs = self._normalize(obs_np)
+        stats: dict[str, float] = {}
+        saved_at = -1
+        interrupted = False
+        try:
+            while self.global_step < cfg.total_steps:
+                t0 = time.perf_counter()
+                obs, reward_means = self._rollout(obs)
+                t1 = time.perf_counter()
+                with torch.no_grad():
+                    last_values = self.model.value(obs)
+                self.storage.compute_returns(last_values, cfg.gamma, cfg.gae_lambda)
+                stats = self.ppo.update(self.storage, self.global_step / cfg.total_steps)
+                t2 = time.perf_counter()
+                self.timings["sample_s"] += t1 - t0
+                self.timings["update_s"] += t2 - t1
+                self.global_step += cfg.rollout_size
+                self.num_updates += 1
+                self._log(writer, bar, stats, reward_means, cfg.rollout_size / (t2 - t0), t1 - t0, t2 - t1)
+                if self.num_updates % self.save_every == 0:
+                    self.save()
+                    saved_at = self.num_updates
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            bar.close()
+            writer.close()
+        path = self.save() if saved_at != self.num_updates else self.out_dir / checkpoint_name(saved_at)
+        return {"global_step": self.global_step, "num_updates": self.num_updates,
+                "interrupted": interrupted, "checkpoint": path, **self.timings,
+                "sample_fraction": self.sample_fraction, **stats, **self.episodes.stats()}
+
+    @property
+    def sample_fraction(self) -> float:
+        """Share of the training wall time spent collecting rollouts (the rest is updating)."""
+        total = self.timings["sample_s"] + self.timings["update_s"]
+        return self.timings["sample_s"] / total if total else 0.0
+
+    def _log(self, writer: SummaryWriter, bar: tqdm, stats: dict[str, float],
+             reward_means: dict[str, float], sps: float, sample_s: float, update_s: float) -> None:
+        """Write one update's scalars to TensorBoard and the progress bar."""
+        step = self.global_step
+        episodes = self.episodes.stats()
+        scalars = {
+            "losses/policy": stats["policy_loss"], "losses/value": stats["value_loss"],
+            "losses/entropy": stats["entropy"], "policy/approx_kl": stats["approx_kl"],
+            "policy/clip_fraction": stats["clip_fraction"], "policy/learning_rate": stats["learning_rate"],
+            "policy/action_std": stats["action_std"], "perf/samples_per_s": sps,
+            "time/sample_s": sample_s, "time/update_s": update_s, "time/sample_fraction": self.sample_fraction,
+            **reward_means, **{f"episode/{k}": v for k, v in episodes.items()},
+        }
+        for tag, value in scalars.items():
+            writer.add_scalar(tag, value, step)
+        bar.update(self.cfg.rollout_size)
+        postfix = {"sps": f"{sps:.0f}"}
+        if episodes:
+            postfix |= {"ret": f"{episodes['return']:.1f}", "len": f"{episodes['length']:.0f}",
+                        "fall": f"{episodes['fall_rate']:.2f}"}
+        bar.set_postfix(postfix, refresh=False)
