@@ -13,6 +13,7 @@ pub mod names;
 pub use error::{ExoError, Result};
 pub use model::Model;
 pub mod kinematics;
+pub mod motion;
 pub mod world;
 
 #[cfg(test)]

@@ -125,6 +125,22 @@ fn collider(solid: &Solid) -> ColliderBuilder {
     b.position(pose(&origin_iso(&solid.origin))).density(0.0)
 }
 
+/// The whole-step friction impulse of a contact in world coordinates.
+///
+/// Rapier keeps the step's total friction impulse `total` in the contact's tangent basis
+/// `(t1, n x t1)`, which it does not store; it stores the last substep's impulse both in that
+/// basis (`last`) and in world coordinates (`last_world`). Since `last_world` is `last` expressed
+/// in the basis, the basis follows: `t1` is `last_world` rotated by `-atan2(last.y, last.x)` about `n`.
+fn friction_world(n: Vector, last_world: Vector, last: TangentImpulse<Real>, total: TangentImpulse<Real>) -> Vector {
+    let norm = (last.x * last.x + last.y * last.y).sqrt();
+    if norm <= Real::EPSILON {
+        return Vector::ZERO;
+    }
+    let (cos, sin) = (last.x / norm, last.y / norm);
+    let t1 = (last_world * cos - n.cross(last_world) * sin) / norm;
+    t1 * total.x + n.cross(t1) * total.y
+}
+
 fn scale(v: &[f64], i: usize) -> f64 {
     v.get(i).copied().unwrap_or(1.0)
 }
@@ -229,6 +245,8 @@ impl ExoWorld {
         {
             let (mb, _) = world.multibody_joints.get_mut_internal(multibody).expect("multibody just built");
             mb.set_self_contacts_enabled(false);
+            // Settles the root type (a fixed root has no root DoFs) before DoF indices are read.
+            mb.forward_kinematics(&world.bodies, true);
             mb.damping_mut().fill(0.0);
             for (k, &ji) in model.actuated.iter().enumerate() {
                 let j = &model.joints[ji];
@@ -383,12 +401,14 @@ impl ExoWorld {
         let Some(pair) = self.world.narrow_phase.contact_pair(self.ground, c) else {
             return Vector3::zeros();
         };
-        // The impulses act on collider1 along -normal (normal points from collider1 to collider2).
+        // The normal points from collider1 to collider2 and its impulse pushes collider2 along it;
+        // the friction impulse is the one applied to collider1.
         let sign: Real = if pair.collider1 == c { -1.0 } else { 1.0 };
         let mut impulse = Vector::ZERO;
         for m in pair.solver_manifolds() {
+            let n = m.data.normal;
             for p in &m.points {
-                impulse += sign * (m.data.normal * p.data.impulse) + p.data.warmstart_tangent_world * -sign;
+                impulse += sign * (n * p.data.impulse - friction_world(n, p.data.warmstart_tangent_world, p.data.warmstart_tangent_impulse, p.data.tangent_impulse));
             }
         }
         let f = impulse / self.world.integration_parameters.dt;

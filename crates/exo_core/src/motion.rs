@@ -1,0 +1,191 @@
+//! Reference motions: a keyframe table (see `motions/squat.toml` for the format) and the
+//! per-control-step reference states derived from it by forward kinematics.
+
+use crate::error::{ExoError, Result};
+use crate::kinematics::{centre_of_mass, grounded_root, link_poses};
+use crate::model::Model;
+use crate::names::NUM_JOINTS;
+use rapier3d::na::{Isometry3, Vector3};
+use serde::Deserialize;
+
+/// The motions compiled into the crate, by name.
+pub const BUILTIN: [(&str, &str); 2] =
+    [("squat", include_str!("../motions/squat.toml")), ("stand", include_str!("../motions/stand.toml"))];
+
+/// A periodic joint-space motion given by keyframes.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Motion {
+    /// The motion's name.
+    pub name: String,
+    /// Cycle length, s.
+    pub period: f64,
+    /// Rows of `[time, hip, knee, ankle_dp, ankle_ie]` (s, rad), both legs alike.
+    pub keyframes: Vec<[f64; 5]>,
+}
+
+impl Motion {
+    /// Parses and checks a motion table.
+    pub fn from_toml(text: &str) -> Result<Self> {
+        let m: Motion = toml::from_str(text).map_err(|e| ExoError::Config(format!("motion table: {e}")))?;
+        if m.keyframes.is_empty() || !(m.period > 0.0) {
+            return Err(ExoError::Config(format!("motion `{}` needs keyframes and a positive period", m.name)));
+        }
+        let t: Vec<f64> = m.keyframes.iter().map(|k| k[0]).collect();
+        if t[0] < 0.0 || t.windows(2).any(|w| w[1] <= w[0]) || *t.last().unwrap() >= m.period {
+            return Err(ExoError::Config(format!("motion `{}`: keyframe times must increase within [0, period)", m.name)));
+        }
+        Ok(m)
+    }
+
+    /// A built-in motion by name.
+    pub fn builtin(name: &str) -> Result<Self> {
+        let (_, text) = BUILTIN.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+            let names: Vec<_> = BUILTIN.iter().map(|(n, _)| *n).collect();
+            ExoError::Config(format!("unknown motion `{name}` (built-in: {})", names.join(", ")))
+        })?;
+        Self::from_toml(text)
+    }
+
+    /// Joint angles and velocities at time `t` (s, any value: the motion repeats), both legs.
+    pub fn sample(&self, t: f64) -> ([f64; NUM_JOINTS], [f64; NUM_JOINTS]) {
+        let n = self.keyframes.len();
+        let (mut q, mut v) = ([0.0; NUM_JOINTS], [0.0; NUM_JOINTS]);
+        if n == 1 {
+            for leg in 0..2 {
+                q[4 * leg..4 * leg + 4].copy_from_slice(&self.keyframes[0][1..]);
+            }
+            return (q, v);
+        }
+        let t = t.rem_euclid(self.period);
+        let time = |i: isize| -> f64 {
+            let wraps = i.div_euclid(n as isize) as f64;
+            self.keyframes[i.rem_euclid(n as isize) as usize][0] + wraps * self.period
+        };
+        let val = |i: isize, c: usize| self.keyframes[i.rem_euclid(n as isize) as usize][c + 1];
+        // Segment [k, k+1] containing t (the last one wraps to the first keyframe of the next cycle).
+        let mut k = (n - 1) as isize;
+        while k > 0 && time(k) > t {
+            k -= 1;
+        }
+        if time(0) > t {
+            k = -1;
+        }
+        let (t0, t1) = (time(k), time(k + 1));
+        let h = t1 - t0;
+        let s = (t - t0) / h;
+        let slope = |i: isize, c: usize| {
+            let (a, b) = ((val(i, c) - val(i - 1, c)) / (time(i) - time(i - 1)), (val(i + 1, c) - val(i, c)) / (time(i + 1) - time(i)));
+            0.5 * (a + b)
+        };
+        for c in 0..4 {
+            let (p0, p1, m0, m1) = (val(k, c), val(k + 1, c), slope(k, c) * h, slope(k + 1, c) * h);
+            let (s2, s3) = (s * s, s * s * s);
+            let pos = (2.0 * s3 - 3.0 * s2 + 1.0) * p0 + (s3 - 2.0 * s2 + s) * m0 + (-2.0 * s3 + 3.0 * s2) * p1 + (s3 - s2) * m1;
+            let vel = ((6.0 * s2 - 6.0 * s) * p0 + (3.0 * s2 - 4.0 * s + 1.0) * m0 + (-6.0 * s2 + 6.0 * s) * p1 + (3.0 * s2 - 2.0 * s) * m1) / h;
+            for leg in 0..2 {
+                q[4 * leg + c] = pos;
+                v[4 * leg + c] = vel;
+            }
+        }
+        (q, v)
+    }
+}
+
+/// The reference state at one instant, everything the reward compares against.
+#[derive(Clone, Debug)]
+pub struct RefState {
+    /// Joint angles, rad.
+    pub q: [f64; NUM_JOINTS],
+    /// Joint velocities, rad/s.
+    pub qdot: [f64; NUM_JOINTS],
+    /// Pelvis pose with both feet flat on the ground around the origin.
+    pub root: Isometry3<f64>,
+    /// Foot positions (link origins) in the pelvis frame, left then right, m.
+    pub feet: [Vector3<f64>; 2],
+    /// Whole-body centre of mass, world frame, m.
+    pub com: Vector3<f64>,
+}
+
+/// A motion sampled at every control step of one period, with root, foot and CoM targets from
+/// forward kinematics on the model.
+#[derive(Clone, Debug)]
+pub struct RefTable {
+    /// One state per control step of a period.
+    pub states: Vec<RefState>,
+}
+
+impl RefTable {
+    /// Samples `motion` at `control_hz` over one period.
+    pub fn new(model: &Model, motion: &Motion, control_hz: f64) -> Self {
+        let steps = (motion.period * control_hz).round().max(1.0) as usize;
+        let states = (0..steps)
+            .map(|k| {
+                let (q, qdot) = motion.sample(k as f64 / control_hz);
+                let root = grounded_root(model, &q);
+                let poses = link_poses(model, &root, &q);
+                let feet = model.feet.map(|f| root.inverse_transform_vector(&(poses[f].translation.vector - root.translation.vector)));
+                RefState { q, qdot, root, feet, com: centre_of_mass(model, &poses) }
+            })
+            .collect();
+        Self { states }
+    }
+
+    /// The state at control step `k` (wrapping around the period).
+    pub fn at(&self, k: usize) -> &RefState {
+        &self.states[k % self.states.len()]
+    }
+
+    /// Control steps in one period.
+    pub fn len(&self) -> usize {
+        self.states.len()
+    }
+
+    /// Whether the table is empty (never, for a valid motion).
+    pub fn is_empty(&self) -> bool {
+        self.states.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_model;
+
+    #[test]
+    fn squat_keeps_com_over_the_feet() {
+        let m = test_model();
+        let motion = Motion::builtin("squat").unwrap();
+        // Sample finely (900 Hz) and check the CoM against the foot centres (at x = 0 by construction).
+        let table = RefTable::new(&m, &motion, 900.0);
+        let worst = table.states.iter().map(|s| s.com.x.abs()).fold(0.0, f64::max);
+        let lowest = table.states.iter().map(|s| s.root.translation.z).fold(f64::INFINITY, f64::min);
+        assert!(worst < 0.02, "CoM drifts {worst} m from the foot centre");
+        assert!(lowest < 0.75, "the squat only lowers the pelvis to {lowest} m");
+        let knee = table.states.iter().map(|s| s.q[1]).fold(0.0, f64::max);
+        assert!((knee - 1.5708).abs() < 0.01, "bottom knee angle {knee}");
+    }
+
+    #[test]
+    fn spline_passes_keyframes_and_velocity_matches_finite_difference() {
+        let motion = Motion::builtin("squat").unwrap();
+        for k in &motion.keyframes {
+            let (q, _) = motion.sample(k[0]);
+            assert!((q[1] - k[2]).abs() < 1e-12 && (q[5] - k[2]).abs() < 1e-12);
+        }
+        for t in [0.3, 1.2, 2.7, 3.9] {
+            let ((a, _), (b, _), (_, v)) = (motion.sample(t - 1e-6), motion.sample(t + 1e-6), motion.sample(t));
+            assert!(((b[1] - a[1]) / 2e-6 - v[1]).abs() < 1e-4, "t {t}");
+        }
+        // Periodic: t and t + period agree.
+        let (a, b) = (motion.sample(1.3).0, motion.sample(5.3).0);
+        assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-9));
+    }
+
+    #[test]
+    fn bad_tables_are_rejected() {
+        assert!(Motion::builtin("jump").unwrap_err().to_string().contains("squat"));
+        let bad = "name='x'\nperiod=1.0\nkeyframes=[[0.5,0,0,0,0],[0.2,0,0,0,0]]";
+        assert!(Motion::from_toml(bad).is_err());
+    }
+}
