@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 
 pub mod control;
+pub mod config;
 pub mod cop;
 pub mod error;
 pub mod model;

@@ -1,0 +1,395 @@
+//! Configuration: the presets file (`presets.toml`, compiled in) resolved with overrides into a
+//! typed [`EnvConfig`]. Unknown keys and bad values are errors that name them.
+
+use crate::error::{ExoError, Result};
+use serde::{Deserialize, Serialize};
+
+/// The presets file: every paper number and every default.
+pub const PRESETS_TOML: &str = include_str!("../presets.toml");
+
+/// Short override names accepted besides dotted paths, and the path each stands for.
+pub const ALIASES: [(&str, &str); 8] = [
+    ("randomization", "randomization.mode"),
+    ("perturbation_scale", "perturbation.scale"),
+    ("human", "human.enabled"),
+    ("motion", "motion.name"),
+    ("action_mode", "action.mode"),
+    ("episode_cycles", "episode.cycles"),
+    ("rsi", "episode.rsi"),
+    ("num_threads", "batch.num_threads"),
+];
+
+/// Simulation settings.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SimConfig {
+    /// Physics rate, Hz.
+    pub physics_hz: f64,
+    /// Policy rate, Hz; `physics_hz / control_hz` must be a whole number of physics steps.
+    pub control_hz: f64,
+    /// Rapier solver iterations (substeps) per physics step.
+    pub solver_iterations: usize,
+    /// Gravity, m/s².
+    pub gravity: f64,
+    /// Default sensor-ground friction coefficient.
+    pub friction: f64,
+}
+
+/// Model settings.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    /// URDF path; empty for the bundled model.
+    pub urdf: String,
+    /// Reflected rotor inertia per actuated joint, kg·m².
+    pub armature: f64,
+}
+
+/// PD gains.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PdConfig {
+    /// Proportional gain, N·m/rad.
+    pub kp: f64,
+    /// Derivative gain, N·m·s/rad.
+    pub kv: f64,
+    /// Multiplier on the URDF effort limits.
+    pub torque_scale: f64,
+}
+
+/// How actions become PD targets.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ActionMode {
+    /// Actions are the PD targets (the paper).
+    Absolute,
+    /// PD targets are the reference pose plus the action.
+    Residual,
+}
+
+/// Action processing.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ActionConfig {
+    /// Absolute or residual targets.
+    pub mode: ActionMode,
+    /// Residual mode: bounds of the action, ± rad.
+    pub residual_range: f64,
+    /// Cut-off of the second-order low-pass on actions, Hz.
+    pub filter_cutoff_hz: f64,
+}
+
+/// Reward weights and kernel widths (`exp(-sigma * squared error)`).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RewardConfig {
+    pub w_p: f64,
+    pub w_v: f64,
+    pub w_e: f64,
+    pub w_root: f64,
+    pub w_com: f64,
+    pub w_cop: f64,
+    pub w_torque: f64,
+    pub sigma_p: f64,
+    pub sigma_v: f64,
+    pub sigma_e: f64,
+    pub sigma_root_pos: f64,
+    pub sigma_root_rot: f64,
+    pub sigma_com: f64,
+    pub sigma_cop: f64,
+    pub sigma_torque: f64,
+}
+
+/// The stable region S around each foot's centre.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StableRegion {
+    /// Full lateral width, m.
+    pub lateral: f64,
+    /// Full forward length, m.
+    pub forward: f64,
+}
+
+impl StableRegion {
+    /// Whether a CoP offset `(lateral, forward)` from the foot centre lies inside S.
+    pub fn contains(&self, lateral: f64, forward: f64) -> bool {
+        lateral.abs() <= 0.5 * self.lateral && forward.abs() <= 0.5 * self.forward
+    }
+}
+
+/// Which randomization ranges apply.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum RandomizationMode {
+    /// Nominal dynamics.
+    None,
+    /// The paper's training ranges.
+    Train,
+    /// The paper's (wider) testing ranges.
+    Test,
+}
+
+/// Uniform sampling ranges `[low, high]` of the randomized parameters (scales, except latency in s).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct Ranges {
+    pub friction: [f64; 2],
+    pub mass: [f64; 2],
+    pub strength: [f64; 2],
+    pub latency: [f64; 2],
+    pub inertia: [f64; 2],
+    pub com: [f64; 2],
+}
+
+/// Dynamics randomization.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RandomizationConfig {
+    /// Which ranges apply.
+    pub mode: RandomizationMode,
+    /// Training ranges.
+    pub train: Ranges,
+    /// Testing ranges.
+    pub test: Ranges,
+}
+
+impl RandomizationConfig {
+    /// The ranges in force, `None` without randomization.
+    pub fn ranges(&self) -> Option<&Ranges> {
+        match self.mode {
+            RandomizationMode::None => None,
+            RandomizationMode::Train => Some(&self.train),
+            RandomizationMode::Test => Some(&self.test),
+        }
+    }
+}
+
+/// Push perturbations (Case 2).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PerturbationConfig {
+    /// Multiplier on the magnitudes (0 = off).
+    pub scale: f64,
+    /// Largest hip force, N.
+    pub hip_max: f64,
+    /// Hip force direction within this angle of vertical, deg.
+    pub hip_cone_deg: f64,
+    /// Largest femur / tibia force, N.
+    pub limb_max: f64,
+    /// Interval between new random targets, s.
+    pub resample_s: f64,
+    /// First-order time constant towards each new target, s.
+    pub smoothing_s: f64,
+}
+
+/// Human coupling (Case 3).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HumanConfig {
+    /// Whether the passive human is strapped in.
+    pub enabled: bool,
+}
+
+/// Reference motion.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MotionConfig {
+    /// Built-in name or path to a motion table.
+    pub name: String,
+}
+
+/// Episode length, initialisation and termination.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EpisodeConfig {
+    /// Motion periods per episode.
+    pub cycles: usize,
+    /// Reference-state initialisation at a random phase.
+    pub rsi: bool,
+    /// RSI draws the phase from the first `rsi_fraction` of the cycle.
+    pub rsi_fraction: f64,
+    /// Largest pelvis height error before a fall, m.
+    pub max_height_error: f64,
+    /// Largest pelvis orientation error before a fall, deg.
+    pub max_tilt_deg: f64,
+    /// A foot rising this far off the ground ends the episode, m.
+    pub foot_lift: f64,
+    /// A foot sliding this far from its start ends the episode, m.
+    pub foot_slide: f64,
+}
+
+/// Batch stepping.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BatchConfig {
+    /// Rayon threads; 0 = one per core.
+    pub num_threads: usize,
+}
+
+/// A fully resolved environment configuration.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct EnvConfig {
+    pub sim: SimConfig,
+    pub model: ModelConfig,
+    pub pd: PdConfig,
+    pub action: ActionConfig,
+    pub reward: RewardConfig,
+    pub stable_region: StableRegion,
+    pub randomization: RandomizationConfig,
+    pub perturbation: PerturbationConfig,
+    pub human: HumanConfig,
+    pub motion: MotionConfig,
+    pub episode: EpisodeConfig,
+    pub batch: BatchConfig,
+}
+
+fn presets_table() -> toml::Table {
+    PRESETS_TOML.parse().expect("presets.toml is valid TOML")
+}
+
+/// Names of the environment presets.
+pub fn preset_names() -> Vec<String> {
+    presets_table()["presets"].as_table().expect("[presets]").keys().cloned().collect()
+}
+
+/// Sets `path` (dotted) in `root` to `value`; the key must exist already.
+fn set_path(root: &mut toml::Table, path: &str, value: toml::Value) -> Result<()> {
+    let full = ALIASES.iter().find(|(a, _)| *a == path).map_or(path, |(_, p)| *p);
+    let mut parts: Vec<&str> = full.split('.').collect();
+    let last = parts.pop().unwrap_or_default();
+    let mut table = root;
+    for (i, p) in parts.iter().enumerate() {
+        table = table.get_mut(*p).and_then(|v| v.as_table_mut()).ok_or_else(|| {
+            ExoError::Config(format!("unknown config key `{full}`: no section `{}`", parts[..=i].join(".")))
+        })?;
+    }
+    if !table.contains_key(last) {
+        let known: Vec<&String> = table.keys().collect();
+        return Err(ExoError::Config(format!("unknown config key `{full}` (known here: {known:?})")));
+    }
+    let slot = table.get_mut(last).expect("checked above");
+    let value = match (&*slot, value) {
+        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+        (old, new) if old.type_str() != new.type_str() => {
+            return Err(ExoError::Config(format!("config key `{full}` must be a {}, got a {}", old.type_str(), new.type_str())))
+        }
+        (_, new) => new,
+    };
+    *slot = value;
+    Ok(())
+}
+
+fn json_to_toml(key: &str, v: &serde_json::Value) -> Result<toml::Value> {
+    Ok(match v {
+        serde_json::Value::Bool(b) => toml::Value::Boolean(*b),
+        serde_json::Value::Number(n) => match n.as_i64() {
+            Some(i) => toml::Value::Integer(i),
+            None => toml::Value::Float(n.as_f64().unwrap_or(f64::NAN)),
+        },
+        serde_json::Value::String(s) => toml::Value::String(s.clone()),
+        serde_json::Value::Array(a) => toml::Value::Array(a.iter().map(|x| json_to_toml(key, x)).collect::<Result<_>>()?),
+        other => return Err(ExoError::Config(format!("config key `{key}`: unsupported value {other}"))),
+    })
+}
+
+impl EnvConfig {
+    /// Resolves preset `preset` with `overrides` (JSON object of dotted keys or [`ALIASES`]).
+    pub fn resolve(preset: &str, overrides_json: &str) -> Result<Self> {
+        let all = presets_table();
+        let presets = all["presets"].as_table().expect("[presets]");
+        let changes = presets.get(preset).and_then(|p| p.as_table()).ok_or_else(|| {
+            ExoError::Config(format!("unknown preset `{preset}` (known: {})", presets.keys().cloned().collect::<Vec<_>>().join(", ")))
+        })?;
+        let mut env = all["env"].as_table().expect("[env]").clone();
+        for (k, v) in changes {
+            set_path(&mut env, k, v.clone())?;
+        }
+        let overrides: serde_json::Map<String, serde_json::Value> = if overrides_json.trim().is_empty() {
+            Default::default()
+        } else {
+            serde_json::from_str(overrides_json).map_err(|e| ExoError::Config(format!("overrides must be a JSON object: {e}")))?
+        };
+        for (k, v) in &overrides {
+            set_path(&mut env, k, json_to_toml(k, v)?)?;
+        }
+        let cfg: EnvConfig = toml::Value::Table(env).try_into().map_err(|e: toml::de::Error| ExoError::Config(e.message().to_string()))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Physics steps per control step.
+    pub fn substeps(&self) -> usize {
+        (self.sim.physics_hz / self.sim.control_hz).round() as usize
+    }
+
+    /// The configuration as TOML text (what a run folder keeps).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("config serializes")
+    }
+
+    fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(ExoError::Config(m));
+        let ratio = self.sim.physics_hz / self.sim.control_hz;
+        if !(self.sim.physics_hz > 0.0 && self.sim.control_hz > 0.0) || (ratio - ratio.round()).abs() > 1e-9 || ratio < 1.0 {
+            return bad(format!("sim.physics_hz / sim.control_hz must be a whole number >= 1, got {ratio}"));
+        }
+        if self.sim.solver_iterations == 0 {
+            return bad("sim.solver_iterations must be at least 1".into());
+        }
+        if self.episode.cycles == 0 {
+            return bad("episode.cycles must be at least 1".into());
+        }
+        if !(0.0..=1.0).contains(&self.episode.rsi_fraction) {
+            return bad(format!("episode.rsi_fraction must be in [0, 1], got {}", self.episode.rsi_fraction));
+        }
+        if !(self.perturbation.scale >= 0.0 && self.perturbation.scale.is_finite()) {
+            return bad(format!("perturbation.scale must be >= 0, got {}", self.perturbation.scale));
+        }
+        if !(self.action.filter_cutoff_hz > 0.0 && self.action.filter_cutoff_hz < 0.5 * self.sim.control_hz) {
+            return bad(format!("action.filter_cutoff_hz must be in (0, control_hz/2), got {}", self.action.filter_cutoff_hz));
+        }
+        for (name, r) in [("train", &self.randomization.train), ("test", &self.randomization.test)] {
+            for (p, [lo, hi]) in [("friction", r.friction), ("mass", r.mass), ("strength", r.strength), ("latency", r.latency), ("inertia", r.inertia), ("com", r.com)] {
+                if !(lo <= hi && lo >= 0.0 && hi.is_finite()) {
+                    return bad(format!("randomization.{name}.{p} must be [low, high] with 0 <= low <= high"));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_resolve() {
+        for name in preset_names() {
+            EnvConfig::resolve(&name, "").unwrap();
+        }
+        let c2 = EnvConfig::resolve("case2", "").unwrap();
+        assert_eq!(c2.perturbation.scale, 1.0);
+        assert!(EnvConfig::resolve("case3", "").unwrap().human.enabled);
+        assert_eq!(c2.substeps(), 30);
+    }
+
+    #[test]
+    fn overrides_apply_and_bad_ones_are_named() {
+        let c = EnvConfig::resolve("case1", r#"{"perturbation_scale": 2, "randomization": "test", "reward.sigma_p": 3.5}"#).unwrap();
+        assert_eq!(c.perturbation.scale, 2.0);
+        assert_eq!(c.randomization.mode, RandomizationMode::Test);
+        assert_eq!(c.reward.sigma_p, 3.5);
+        let e = EnvConfig::resolve("case1", r#"{"perturbaton_scale": 1}"#).unwrap_err().to_string();
+        assert!(e.contains("perturbaton_scale"), "{e}");
+        let e = EnvConfig::resolve("case1", r#"{"randomization": "sometimes"}"#).unwrap_err().to_string();
+        assert!(e.contains("sometimes"), "{e}");
+        let e = EnvConfig::resolve("case1", r#"{"rsi": 3}"#).unwrap_err().to_string();
+        assert!(e.contains("episode.rsi"), "{e}");
+        assert!(EnvConfig::resolve("case9", "").unwrap_err().to_string().contains("case1"));
+    }
+}
