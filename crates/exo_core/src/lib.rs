@@ -5,11 +5,16 @@
 #![warn(missing_docs)]
 
 pub mod control;
+pub mod batch;
 pub mod config;
 pub mod cop;
+pub mod env;
 pub mod error;
 pub mod model;
 pub mod names;
+pub mod perturb;
+pub mod randomize;
+pub mod reward;
 
 pub use error::{ExoError, Result};
 pub use model::Model;

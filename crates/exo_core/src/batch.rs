@@ -1,0 +1,221 @@
+//! Many environments stepped in parallel with rayon, with same-step autoreset.
+//!
+//! Each environment owns its world and random generator, so results do not depend on the
+//! thread count or scheduling: a batch is reproducible bit for bit for a given seed.
+
+use crate::config::EnvConfig;
+use crate::env::{info_fields, ExoEnv, StepInfo, OBS_DIM};
+use crate::error::{ExoError, Result};
+use crate::model::Model;
+use crate::motion::{Motion, RefTable};
+use crate::names::NUM_JOINTS;
+use crate::randomize::Sample;
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// One environment with what its last step produced.
+struct Slot {
+    env: ExoEnv,
+    reward: f64,
+    terminated: bool,
+    truncated: bool,
+    /// Observation at the end of the last episode, when the last step ended it.
+    final_obs: Vec<f32>,
+    /// Info and randomization of the step just taken (the final step when it ended an episode).
+    info: StepInfo,
+    sample: Sample,
+    error: Option<String>,
+}
+
+/// A batch of environments.
+pub struct BatchEnv {
+    slots: Vec<Slot>,
+    pool: rayon::ThreadPool,
+    cfg: Arc<EnvConfig>,
+    model: Arc<Model>,
+    closed: bool,
+}
+
+/// The seed of environment `i` of a batch seeded with `seed` (SplitMix64 of both).
+pub fn env_seed(seed: u64, i: usize) -> u64 {
+    let mut z = seed.wrapping_add((i as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Loads the model named by a config (bundled when `model.urdf` is empty).
+pub fn load_model(cfg: &EnvConfig) -> Result<Model> {
+    if cfg.model.urdf.is_empty() {
+        Model::bundled_exo()
+    } else {
+        Model::from_file(&cfg.model.urdf)
+    }
+}
+
+/// Loads the motion named by a config: a built-in name or a path to a table.
+pub fn load_motion(cfg: &EnvConfig) -> Result<Motion> {
+    let name = &cfg.motion.name;
+    if name.ends_with(".toml") {
+        let text = std::fs::read_to_string(name).map_err(|e| ExoError::Config(format!("motion file {name}: {e}")))?;
+        Motion::from_toml(&text)
+    } else {
+        Motion::builtin(name)
+    }
+}
+
+impl BatchEnv {
+    /// Builds `num_envs` environments from `cfg`, seeded from `seed`.
+    pub fn new(cfg: EnvConfig, num_envs: usize, seed: u64) -> Result<Self> {
+        if num_envs == 0 {
+            return Err(ExoError::Config("num_envs must be at least 1".into()));
+        }
+        let model = Arc::new(load_model(&cfg)?);
+        let table = Arc::new(RefTable::new(&model, &load_motion(&cfg)?, cfg.sim.control_hz));
+        let threads = if cfg.batch.num_threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { cfg.batch.num_threads };
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| ExoError::Config(format!("thread pool: {e}")))?;
+        let cfg = Arc::new(cfg);
+        let slots = (0..num_envs)
+            .map(|i| {
+                let env = ExoEnv::new(cfg.clone(), model.clone(), table.clone(), env_seed(seed, i))?;
+                Ok(Slot { info: env.info().clone(), sample: env.sample().clone(), env, reward: 0.0, terminated: false, truncated: false, final_obs: vec![0.0; OBS_DIM], error: None })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Self { slots, pool, cfg, model, closed: false })
+    }
+
+    /// Number of environments.
+    pub fn num_envs(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Threads stepping the batch.
+    pub fn num_threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// The resolved configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Info fields (name, per-env shape, flag) this batch reports.
+    pub fn info_fields(&self) -> Vec<(&'static str, Vec<usize>, bool)> {
+        info_fields(self.model.links.len())
+    }
+
+    /// Per-joint action bounds (low, high).
+    pub fn action_bounds(&self) -> ([f64; NUM_JOINTS], [f64; NUM_JOINTS]) {
+        ExoEnv::action_bounds(&self.cfg, &self.model)
+    }
+
+    fn check_open(&self) -> Result<()> {
+        if self.closed {
+            return Err(ExoError::State("the environment is closed".into()));
+        }
+        Ok(())
+    }
+
+    /// Ends use of the batch: later calls fail with an error.
+    pub fn close(&mut self) {
+        self.closed = true;
+    }
+
+    /// Resets every environment; with `seed`, environment `i` is reseeded with [`env_seed`].
+    pub fn reset(&mut self, seed: Option<u64>) -> Result<()> {
+        self.check_open()?;
+        self.pool.install(|| {
+            self.slots.par_iter_mut().enumerate().try_for_each(|(i, s)| {
+                s.env.reset(seed.map(|x| env_seed(x, i)))?;
+                s.info = s.env.info().clone();
+                s.sample = s.env.sample().clone();
+                s.reward = 0.0;
+                s.terminated = false;
+                s.truncated = false;
+                Ok(())
+            })
+        })
+    }
+
+    /// Steps every environment with its row of `actions` (`num_envs x 8`, row-major). An
+    /// environment whose episode ends is reset at once (same-step autoreset): its observation is
+    /// then the new episode's first, and its final observation and info are kept.
+    pub fn step(&mut self, actions: &[f32]) -> Result<()> {
+        self.check_open()?;
+        let n = self.slots.len();
+        if actions.len() != n * NUM_JOINTS {
+            return Err(ExoError::Shape { what: "actions (num_envs x 8)", expected: n * NUM_JOINTS, got: actions.len() });
+        }
+        if let Some(i) = actions.iter().position(|a| !a.is_finite()) {
+            return Err(ExoError::NonFinite { what: "actions", index: i, value: actions[i] as f64 });
+        }
+        self.pool.install(|| {
+            self.slots.par_iter_mut().zip(actions.par_chunks(NUM_JOINTS)).for_each(|(s, a)| {
+                s.error = None;
+                match s.env.step(a) {
+                    Ok((r, term, trunc)) => {
+                        s.reward = r;
+                        s.terminated = term;
+                        s.truncated = trunc;
+                        s.info = s.env.info().clone();
+                        s.sample = s.env.sample().clone();
+                        if term || trunc {
+                            s.env.observe(&mut s.final_obs);
+                            if let Err(e) = s.env.reset(None) {
+                                s.error = Some(e.to_string());
+                            }
+                        }
+                    }
+                    Err(e) => s.error = Some(e.to_string()),
+                }
+            })
+        });
+        match self.slots.iter().enumerate().find_map(|(i, s)| s.error.as_ref().map(|e| (i, e))) {
+            Some((i, e)) => Err(ExoError::State(format!("environment {i}: {e}"))),
+            None => Ok(()),
+        }
+    }
+
+    /// Writes the current observations (`num_envs x OBS_DIM`).
+    pub fn write_obs(&self, out: &mut [f32]) {
+        for (s, o) in self.slots.iter().zip(out.chunks_mut(OBS_DIM)) {
+            s.env.observe(o);
+        }
+    }
+
+    /// Writes the final observations of the episodes the last step ended (others untouched).
+    pub fn write_final_obs(&self, out: &mut [f32]) {
+        for (s, o) in self.slots.iter().zip(out.chunks_mut(OBS_DIM)) {
+            if s.terminated || s.truncated {
+                o.copy_from_slice(&s.final_obs);
+            }
+        }
+    }
+
+    /// Writes rewards, terminated and truncated flags (0/1) of the last step.
+    pub fn write_step(&self, reward: &mut [f32], terminated: &mut [bool], truncated: &mut [bool]) {
+        for (i, s) in self.slots.iter().enumerate() {
+            reward[i] = s.reward as f32;
+            terminated[i] = s.terminated;
+            truncated[i] = s.truncated;
+        }
+    }
+
+    /// Writes info field `name` of the last step for all environments.
+    pub fn write_info(&self, name: &str, out: &mut [f32]) {
+        let per = out.len() / self.slots.len().max(1);
+        for (s, o) in self.slots.iter().zip(out.chunks_mut(per.max(1))) {
+            s.env.write_field(&s.info, &s.sample, name, o);
+        }
+    }
+
+    /// The environments (read-only), for logging.
+    pub fn env(&self, i: usize) -> &ExoEnv {
+        &self.slots[i].env
+    }
+}

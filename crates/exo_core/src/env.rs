@@ -1,0 +1,460 @@
+//! One squat environment at the control rate: actions through the low-pass filter and linear
+//! interpolation to PD targets over the physics sub-steps, delayed observations, the seven reward
+//! terms, termination on a fall and truncation at the episode's end.
+//!
+//! ## Observation (150 values, `f32`)
+//! | slice | content |
+//! | --- | --- |
+//! | `[0, 33)` | p[t-2], p[t-1], p[t]: each the 8 joint angles (rad) then the gravity direction in the pelvis frame (3) |
+//! | `[33, 66)` | v[t-2], v[t-1], v[t]: each the 8 joint velocities (rad/s) then the pelvis angular velocity in its frame (3, rad/s) |
+//! | `[66, 78)` | c[t-2], c[t-1], c[t]: each CoP (lateral, forward) of the left then the right foot from the foot centre (m) |
+//! | `[78, 102)` | a[t-3], a[t-2], a[t-1]: the three previous actions (8 each, as given) |
+//! | `[102, 150)` | p̂[t+1] .. p̂[t+6]: reference joint angles at the next six control steps (8 each, rad) |
+//!
+//! p, v and c are sensed `latency` seconds before the control step (rounded to physics steps).
+
+use crate::config::{ActionMode, EnvConfig};
+use crate::control::{interpolate, LowPass, PdGains};
+use crate::error::Result;
+use crate::model::Model;
+use crate::motion::RefTable;
+use crate::names::{NUM_FEET, NUM_JOINTS, PERTURBED, SENSORS_PER_FOOT};
+use crate::perturb::{Perturbation, NUM_PERTURBED};
+use crate::randomize::Sample;
+use crate::reward::{self, Errors};
+use crate::world::{ExoWorld, WorldParams};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier3d::na::{Isometry3, Point3, Vector3};
+use std::sync::Arc;
+
+/// Values sensed per frame: 11 pose + 11 velocity + 4 CoP.
+const FRAME: usize = 26;
+/// Observation size.
+pub const OBS_DIM: usize = 3 * 11 + 3 * 11 + 3 * 4 + 3 * NUM_JOINTS + 6 * NUM_JOINTS;
+/// Frames kept for delayed observations (latency up to 4 control steps).
+const RING: usize = 8;
+
+/// Everything one control step reports besides the observation.
+#[derive(Clone, Debug, Default)]
+pub struct StepInfo {
+    /// CoP (lateral, forward) of each foot from its centre, foot frame, m.
+    pub cop: [[f64; 2]; NUM_FEET],
+    /// CoP of each foot in the world, m.
+    pub cop_world: [[f64; 3]; NUM_FEET],
+    /// Whether each foot bears load.
+    pub cop_loaded: [bool; NUM_FEET],
+    /// Sensor forces, foot frame, N.
+    pub sensor_forces: [[[f64; 3]; SENSORS_PER_FOOT]; NUM_FEET],
+    /// Whole-system centre of mass, m.
+    pub com: [f64; 3],
+    /// Pelvis position, m.
+    pub pelvis_pos: [f64; 3],
+    /// Pelvis orientation quaternion (x, y, z, w).
+    pub pelvis_quat: [f64; 4],
+    /// Joint angles, rad.
+    pub joint_pos: [f64; NUM_JOINTS],
+    /// Joint velocities, rad/s.
+    pub joint_vel: [f64; NUM_JOINTS],
+    /// Torques at the last physics step, N·m.
+    pub torque: [f64; NUM_JOINTS],
+    /// Filtered PD targets at the end of the step, rad.
+    pub target: [f64; NUM_JOINTS],
+    /// Reference joint angles at this step, rad.
+    pub ref_pos: [f64; NUM_JOINTS],
+    /// Unweighted reward terms (p, v, e, root, com, cop, torque).
+    pub reward_terms: [f64; 7],
+    /// Perturbation forces (hip, femur l/r, tibia l/r), world frame, N.
+    pub perturbation_forces: [[f64; 3]; NUM_PERTURBED],
+    /// Strap forces (pelvis, femur l/r, tibia l/r) on the exoskeleton, N; zero without the human.
+    pub strap_forces: [[f64; 3]; 5],
+    /// Whether the episode ended in a fall.
+    pub fell: bool,
+    /// Time since the episode start, s.
+    pub time: f64,
+}
+
+/// Info fields: name, per-environment shape, and whether the values are flags (0/1).
+pub fn info_fields(links: usize) -> Vec<(&'static str, Vec<usize>, bool)> {
+    let f = |n: &'static str, s: &[usize]| (n, s.to_vec(), false);
+    vec![
+        f("cop", &[NUM_FEET, 2]),
+        f("cop_world", &[NUM_FEET, 3]),
+        ("cop_loaded", vec![NUM_FEET], true),
+        f("sensor_forces", &[NUM_FEET, SENSORS_PER_FOOT, 3]),
+        f("com", &[3]),
+        f("pelvis_pos", &[3]),
+        f("pelvis_quat", &[4]),
+        f("joint_pos", &[NUM_JOINTS]),
+        f("joint_vel", &[NUM_JOINTS]),
+        f("torque", &[NUM_JOINTS]),
+        f("target", &[NUM_JOINTS]),
+        f("ref_pos", &[NUM_JOINTS]),
+        f("reward_terms", &[7]),
+        f("perturbation_forces", &[NUM_PERTURBED, 3]),
+        f("strap_forces", &[5, 3]),
+        ("fell", vec![], true),
+        f("time", &[]),
+        f("friction", &[]),
+        f("latency", &[]),
+        f("strength", &[NUM_JOINTS]),
+        f("mass_scale", &[links]),
+        f("inertia_scale", &[links]),
+        f("com_scale", &[links]),
+        f("link_masses", &[links]),
+        f("total_mass", &[]),
+    ]
+}
+
+/// One environment.
+pub struct ExoEnv {
+    cfg: Arc<EnvConfig>,
+    model: Arc<Model>,
+    table: Arc<RefTable>,
+    world: ExoWorld,
+    rng: ChaCha8Rng,
+    filter: LowPass,
+    sample: Sample,
+    latency_steps: usize,
+    perturbation: Perturbation,
+    prev_target: [f64; NUM_JOINTS],
+    target: [f64; NUM_JOINTS],
+    actions: [[f64; NUM_JOINTS]; 3],
+    frames: [[f64; FRAME]; RING],
+    phase0: usize,
+    step: usize,
+    physics_step: usize,
+    foot_start: [Vector3<f64>; NUM_FEET],
+    info: StepInfo,
+}
+
+/// Builds the world parameters for a drawn sample.
+fn world_params(cfg: &EnvConfig, s: &Sample) -> WorldParams {
+    WorldParams {
+        dt: 1.0 / cfg.sim.physics_hz,
+        solver_iterations: cfg.sim.solver_iterations,
+        gravity: cfg.sim.gravity,
+        friction: cfg.sim.friction * s.friction,
+        gains: PdGains { kp: cfg.pd.kp, kv: cfg.pd.kv },
+        strength: s.strength.map(|k| k * cfg.pd.torque_scale),
+        armature: cfg.model.armature,
+        mass_scale: s.mass.clone(),
+        inertia_scale: s.inertia.clone(),
+        com_scale: s.com.clone(),
+        fixed_root: false,
+    }
+}
+
+impl ExoEnv {
+    /// Creates an environment (already reset) with its own random generator seeded by `seed`.
+    pub fn new(cfg: Arc<EnvConfig>, model: Arc<Model>, table: Arc<RefTable>, seed: u64) -> Result<Self> {
+        let sample = Sample::nominal(model.links.len());
+        let q = table.at(0).q;
+        let world = ExoWorld::new(model.clone(), &world_params(&cfg, &sample), &table.at(0).root, &q)?;
+        let mut env = Self {
+            filter: LowPass::new(NUM_JOINTS, cfg.action.filter_cutoff_hz, cfg.sim.control_hz),
+            perturbation: Perturbation::new(&cfg.perturbation),
+            cfg,
+            model,
+            table,
+            world,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            sample,
+            latency_steps: 0,
+            prev_target: q,
+            target: q,
+            actions: [[0.0; NUM_JOINTS]; 3],
+            frames: [[0.0; FRAME]; RING],
+            phase0: 0,
+            step: 0,
+            physics_step: 0,
+            foot_start: [Vector3::zeros(); NUM_FEET],
+            info: StepInfo::default(),
+        };
+        env.reset(Some(seed))?;
+        Ok(env)
+    }
+
+    /// The randomization drawn for the current episode.
+    pub fn sample(&self) -> &Sample {
+        &self.sample
+    }
+
+    /// The simulated world.
+    pub fn world(&self) -> &ExoWorld {
+        &self.world
+    }
+
+    /// What the last step (or the reset) reported.
+    pub fn info(&self) -> &StepInfo {
+        &self.info
+    }
+
+    /// Control steps per episode.
+    pub fn episode_steps(&self) -> usize {
+        self.cfg.episode.cycles * self.table.len()
+    }
+
+    /// Starts a new episode: draws the randomization, the start phase and rebuilds the world.
+    /// `seed` reseeds the environment's generator first.
+    pub fn reset(&mut self, seed: Option<u64>) -> Result<()> {
+        if let Some(s) = seed {
+            self.rng = ChaCha8Rng::seed_from_u64(s);
+        }
+        let links = self.model.links.len();
+        self.sample = match self.cfg.randomization.ranges() {
+            Some(r) => Sample::draw(r, links, &mut self.rng),
+            None => Sample::nominal(links),
+        };
+        self.latency_steps = (self.sample.latency * self.cfg.sim.physics_hz).round() as usize;
+        self.phase0 = if self.cfg.episode.rsi {
+            let span = ((self.table.len() as f64) * self.cfg.episode.rsi_fraction).floor() as usize;
+            if span > 0 { self.rng.random_range(0..span) } else { 0 }
+        } else {
+            0
+        };
+        let start = self.table.at(self.phase0);
+        self.world = ExoWorld::new(self.model.clone(), &world_params(&self.cfg, &self.sample), &start.root, &start.q)?;
+        self.perturbation = Perturbation::new(&self.cfg.perturbation);
+        self.filter.reset(&start.q);
+        self.prev_target = start.q;
+        self.target = start.q;
+        let a0 = match self.cfg.action.mode {
+            ActionMode::Absolute => start.q,
+            ActionMode::Residual => [0.0; NUM_JOINTS],
+        };
+        self.actions = [a0; 3];
+        self.step = 0;
+        self.physics_step = 0;
+        self.foot_start = self.model.feet.map(|f| self.sole_centre(f));
+        let frame = self.sense();
+        self.frames = [frame; RING];
+        self.info = StepInfo::default();
+        self.fill_info(false);
+        Ok(())
+    }
+
+    fn sole_centre(&self, foot: usize) -> Vector3<f64> {
+        let f = self.model.feet.iter().position(|&x| x == foot).expect("foot");
+        let c = self.model.foot_centre(f);
+        (self.world.link_pose(foot) * Point3::new(c[0], c[1], c[2])).coords
+    }
+
+    /// The state the policy sees at this instant (before latency).
+    fn sense(&self) -> [f64; FRAME] {
+        let mut f = [0.0; FRAME];
+        f[..NUM_JOINTS].copy_from_slice(&self.world.joint_positions());
+        let pelvis = self.world.link_pose(0);
+        let g = pelvis.inverse_transform_vector(&Vector3::new(0.0, 0.0, -1.0));
+        f[8..11].copy_from_slice(g.as_slice());
+        f[11..19].copy_from_slice(&self.world.joint_velocities());
+        let w = pelvis.inverse_transform_vector(&self.world.link_velocity(0).1);
+        f[19..22].copy_from_slice(w.as_slice());
+        for (i, c) in self.cops().iter().enumerate() {
+            f[22 + 2 * i] = c[0];
+            f[23 + 2 * i] = c[1];
+        }
+        f
+    }
+
+    /// Each foot's CoP offset (lateral, forward) from the foot centre, m.
+    fn cops(&self) -> [[f64; 2]; NUM_FEET] {
+        let cops = self.world.cops();
+        std::array::from_fn(|f| {
+            let c = self.model.foot_centre(f);
+            [cops[f].point[1] - c[1], cops[f].point[0] - c[0]]
+        })
+    }
+
+    /// Writes the observation into `out` (length [`OBS_DIM`]).
+    pub fn observe(&self, out: &mut [f32]) {
+        let t = self.step as i64;
+        let frame = |s: i64| &self.frames[s.rem_euclid(RING as i64) as usize];
+        let mut i = 0;
+        let mut put = |vals: &[f64], out: &mut [f32]| {
+            for v in vals {
+                out[i] = *v as f32;
+                i += 1;
+            }
+        };
+        for s in [t - 2, t - 1, t] {
+            put(&frame(s)[0..11], out);
+        }
+        for s in [t - 2, t - 1, t] {
+            put(&frame(s)[11..22], out);
+        }
+        for s in [t - 2, t - 1, t] {
+            put(&frame(s)[22..26], out);
+        }
+        for a in &self.actions {
+            put(a, out);
+        }
+        let k = self.phase0 + self.step;
+        for d in 1..=6 {
+            put(&self.table.at(k + d).q, out);
+        }
+    }
+
+    /// Bounds of each action value: the joint limits (absolute) or ± `residual_range` (residual).
+    pub fn action_bounds(cfg: &EnvConfig, model: &Model) -> ([f64; NUM_JOINTS], [f64; NUM_JOINTS]) {
+        match cfg.action.mode {
+            ActionMode::Absolute => {
+                let l = model.joint_limits();
+                (l.map(|x| x[0]), l.map(|x| x[1]))
+            }
+            ActionMode::Residual => ([-cfg.action.residual_range; NUM_JOINTS], [cfg.action.residual_range; NUM_JOINTS]),
+        }
+    }
+
+    /// Advances one control step with `action` (within the bounds of [`Self::action_bounds`];
+    /// values beyond them are limited to them, as a PD target beyond a joint's stop is).
+    /// Returns (reward, terminated, truncated).
+    pub fn step(&mut self, action: &[f32]) -> Result<(f64, bool, bool)> {
+        crate::error::check_finite("action", action, NUM_JOINTS)?;
+        let (lo, hi) = Self::action_bounds(&self.cfg, &self.model);
+        let a: [f64; NUM_JOINTS] = std::array::from_fn(|j| (action[j] as f64).clamp(lo[j], hi[j]));
+        let next_ref = &self.table.at(self.phase0 + self.step + 1).q;
+        let mut raw: [f64; NUM_JOINTS] = match self.cfg.action.mode {
+            ActionMode::Absolute => a,
+            ActionMode::Residual => std::array::from_fn(|j| next_ref[j] + a[j]),
+        };
+        self.filter.apply(&mut raw);
+        self.prev_target = self.target;
+        self.target = raw;
+        self.actions = [self.actions[1], self.actions[2], a];
+
+        let n = self.cfg.substeps();
+        let dt = self.world.dt();
+        let perturbed = PERTURBED.map(|name| self.model.link_index(name).expect("perturbed link"));
+        for k in 1..=n {
+            let targets: [f64; NUM_JOINTS] = std::array::from_fn(|j| interpolate(self.prev_target[j], self.target[j], k, n));
+            if self.perturbation.active() {
+                let forces = *self.perturbation.step(dt, &mut self.rng);
+                for (b, f) in perturbed.iter().zip(&forces) {
+                    self.world.add_force(*b, f);
+                }
+            }
+            self.world.step(&targets);
+            self.physics_step += 1;
+            let due = self.physics_step + self.latency_steps;
+            if due % n == 0 {
+                self.frames[(due / n) % RING] = self.sense();
+            }
+        }
+        self.step += 1;
+
+        let (terminated, fell) = self.check_fall();
+        self.fill_info(fell);
+        let r = if terminated { 0.0 } else { reward::total(&self.cfg.reward, &self.info.reward_terms) };
+        let truncated = !terminated && self.step >= self.episode_steps();
+        Ok((r, terminated, truncated))
+    }
+
+    fn check_fall(&self) -> (bool, bool) {
+        let pelvis = self.world.link_pose(0);
+        let q = self.world.joint_positions();
+        let v = self.world.joint_velocities();
+        let finite = pelvis.translation.vector.iter().all(|x| x.is_finite()) && q.iter().chain(&v).all(|x| x.is_finite());
+        if !finite {
+            return (true, true);
+        }
+        let r = self.table.at(self.phase0 + self.step);
+        let e = &self.cfg.episode;
+        let height = (pelvis.translation.z - r.root.translation.z).abs() > e.max_height_error;
+        let tilt = pelvis.rotation.angle_to(&r.root.rotation).to_degrees() > e.max_tilt_deg;
+        let feet = self.model.feet.iter().zip(&self.foot_start).any(|(&f, start)| {
+            let p = self.sole_centre(f);
+            p.z - start.z > e.foot_lift || (p.xy() - start.xy()).norm() > e.foot_slide
+        });
+        let fell = height || tilt || feet || self.world.body_touches_ground();
+        (fell, fell)
+    }
+
+    fn fill_info(&mut self, fell: bool) {
+        let w = &self.world;
+        let r = self.table.at(self.phase0 + self.step);
+        let pelvis = w.link_pose(0);
+        let cops = w.cops();
+        let offsets = self.cops();
+        let q = w.joint_positions();
+        let v = w.joint_velocities();
+        let tau = w.torques();
+        let com = w.centre_of_mass();
+        let feet_world = self.model.feet.map(|f| w.link_pose(f).translation.vector);
+        let feet = reward::feet_in_pelvis(&pelvis, &feet_world);
+        let (root_pos, root_rot) = reward::root_errors(&pelvis, &r.root);
+        let errors = Errors {
+            pose: reward::sq_dist(&q, &r.q),
+            velocity: reward::sq_dist(&v, &r.qdot),
+            end_effector: (feet[0] - r.feet[0]).norm_squared() + (feet[1] - r.feet[1]).norm_squared(),
+            root_pos,
+            root_rot,
+            com: (com - r.com).norm_squared(),
+            torque: reward::torque_error(&tau),
+        };
+        let loaded = cops.map(|c| c.loaded);
+        let info = &mut self.info;
+        info.reward_terms = reward::terms(&self.cfg.reward, &self.cfg.stable_region, &errors, &offsets, &loaded);
+        info.cop = offsets;
+        info.cop_loaded = loaded;
+        for f in 0..NUM_FEET {
+            let p = w.link_pose(self.model.feet[f]) * Point3::from(cops[f].point);
+            info.cop_world[f] = [p.x, p.y, p.z];
+        }
+        info.sensor_forces = w.sensor_forces();
+        info.com = [com.x, com.y, com.z];
+        info.pelvis_pos = [pelvis.translation.x, pelvis.translation.y, pelvis.translation.z];
+        let pq = pelvis.rotation.quaternion();
+        info.pelvis_quat = [pq.i, pq.j, pq.k, pq.w];
+        info.joint_pos = q;
+        info.joint_vel = v;
+        info.torque = tau;
+        info.target = self.target;
+        info.ref_pos = r.q;
+        info.perturbation_forces = self.perturbation.forces.map(|f| [f.x, f.y, f.z]);
+        info.fell = fell;
+        info.time = self.step as f64 / self.cfg.sim.control_hz;
+    }
+
+    /// Writes info field `name` (see [`info_fields`]) of the last step into `out`.
+    pub fn write_field(&self, info: &StepInfo, sample: &Sample, name: &str, out: &mut [f32]) {
+        let mut i = 0;
+        let mut put = |v: f64| {
+            out[i] = v as f32;
+            i += 1;
+        };
+        match name {
+            "cop" => info.cop.iter().flatten().for_each(|v| put(*v)),
+            "cop_world" => info.cop_world.iter().flatten().for_each(|v| put(*v)),
+            "cop_loaded" => info.cop_loaded.iter().for_each(|v| put(*v as u8 as f64)),
+            "sensor_forces" => info.sensor_forces.iter().flatten().flatten().for_each(|v| put(*v)),
+            "com" => info.com.iter().for_each(|v| put(*v)),
+            "pelvis_pos" => info.pelvis_pos.iter().for_each(|v| put(*v)),
+            "pelvis_quat" => info.pelvis_quat.iter().for_each(|v| put(*v)),
+            "joint_pos" => info.joint_pos.iter().for_each(|v| put(*v)),
+            "joint_vel" => info.joint_vel.iter().for_each(|v| put(*v)),
+            "torque" => info.torque.iter().for_each(|v| put(*v)),
+            "target" => info.target.iter().for_each(|v| put(*v)),
+            "ref_pos" => info.ref_pos.iter().for_each(|v| put(*v)),
+            "reward_terms" => info.reward_terms.iter().for_each(|v| put(*v)),
+            "perturbation_forces" => info.perturbation_forces.iter().flatten().for_each(|v| put(*v)),
+            "strap_forces" => info.strap_forces.iter().flatten().for_each(|v| put(*v)),
+            "fell" => put(info.fell as u8 as f64),
+            "time" => put(info.time),
+            "friction" => put(sample.friction * self.cfg.sim.friction),
+            "latency" => put(sample.latency),
+            "strength" => sample.strength.iter().for_each(|v| put(*v)),
+            "mass_scale" => sample.mass.iter().for_each(|v| put(*v)),
+            "inertia_scale" => sample.inertia.iter().for_each(|v| put(*v)),
+            "com_scale" => sample.com.iter().for_each(|v| put(*v)),
+            "link_masses" => self.model.links.iter().zip(&sample.mass).for_each(|(l, k)| put(l.mass * k)),
+            "total_mass" => put(self.model.links.iter().zip(&sample.mass).map(|(l, k)| l.mass * k).sum()),
+            other => unreachable!("unknown info field {other}"),
+        }
+    }
+
+    /// World poses of every link (for logging and drawing).
+    pub fn link_poses(&self) -> Vec<Isometry3<f64>> {
+        (0..self.model.links.len()).map(|i| self.world.link_pose(i)).collect()
+    }
+}
