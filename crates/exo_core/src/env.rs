@@ -46,6 +46,8 @@ pub struct StepInfo {
     pub cop_loaded: [bool; NUM_FEET],
     /// Sensor forces, foot frame, N.
     pub sensor_forces: [[[f64; 3]; SENSORS_PER_FOOT]; NUM_FEET],
+    /// Sole centre of each foot in the world, m.
+    pub foot_pos: [[f64; 3]; NUM_FEET],
     /// Whole-system centre of mass, m.
     pub com: [f64; 3],
     /// Pelvis position, m.
@@ -82,6 +84,7 @@ pub fn info_fields(links: usize) -> Vec<(&'static str, Vec<usize>, bool)> {
         f("cop_world", &[NUM_FEET, 3]),
         ("cop_loaded", vec![NUM_FEET], true),
         f("sensor_forces", &[NUM_FEET, SENSORS_PER_FOOT, 3]),
+        f("foot_pos", &[NUM_FEET, 3]),
         f("com", &[3]),
         f("pelvis_pos", &[3]),
         f("pelvis_quat", &[4]),
@@ -393,6 +396,7 @@ impl ExoEnv {
             torque: reward::torque_error(&tau),
         };
         let loaded = cops.map(|c| c.loaded);
+        let soles = self.model.feet.map(|f| self.sole_centre(f));
         let info = &mut self.info;
         info.reward_terms = reward::terms(&self.cfg.reward, &self.cfg.stable_region, &errors, &offsets, &loaded);
         info.cop = offsets;
@@ -402,6 +406,7 @@ impl ExoEnv {
             info.cop_world[f] = [p.x, p.y, p.z];
         }
         info.sensor_forces = w.sensor_forces();
+        info.foot_pos = soles.map(|p| [p.x, p.y, p.z]);
         info.com = [com.x, com.y, com.z];
         info.pelvis_pos = [pelvis.translation.x, pelvis.translation.y, pelvis.translation.z];
         let pq = pelvis.rotation.quaternion();
@@ -428,6 +433,7 @@ impl ExoEnv {
             "cop_world" => info.cop_world.iter().flatten().for_each(|v| put(*v)),
             "cop_loaded" => info.cop_loaded.iter().for_each(|v| put(*v as u8 as f64)),
             "sensor_forces" => info.sensor_forces.iter().flatten().flatten().for_each(|v| put(*v)),
+            "foot_pos" => info.foot_pos.iter().flatten().for_each(|v| put(*v)),
             "com" => info.com.iter().for_each(|v| put(*v)),
             "pelvis_pos" => info.pelvis_pos.iter().for_each(|v| put(*v)),
             "pelvis_quat" => info.pelvis_quat.iter().for_each(|v| put(*v)),

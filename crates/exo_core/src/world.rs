@@ -164,6 +164,7 @@ impl ExoWorld {
         world.gravity = Vector::new(0.0, 0.0, -params.gravity as Real);
         world.integration_parameters.dt = params.dt as Real;
         world.integration_parameters.num_solver_iterations = params.solver_iterations;
+        world.integration_parameters.friction_model = FrictionModel::Coulomb;
 
         let ground_body = world.insert_body(RigidBodyBuilder::fixed());
         let ground = world.insert_collider(

@@ -78,3 +78,26 @@ fn friction_balances_a_horizontal_push() {
     }
     assert!((fx + 10.0).abs() < 0.2, "ground friction {fx} N against a 10 N push");
 }
+
+#[test]
+fn friction_limits_slip() {
+    // 10 N forward on the pelvis: held by mu = 1 (up to 200 N), not by mu = 0.02 (4 N).
+    let slide = |mu: f64| {
+        let model = Arc::new(Model::bundled_exo().unwrap());
+        let q = [0.0; NUM_JOINTS];
+        let root = grounded_root(&model, &q);
+        let params = WorldParams { friction: mu, ..WorldParams::default() };
+        let mut w = ExoWorld::new(model, &params, &root, &q).unwrap();
+        let foot = w.model().feet[0];
+        let x0 = w.link_pose(foot).translation.x;
+        for _ in 0..900 {
+            w.add_force(0, &rapier3d::na::Vector3::new(10.0, 0.0, 0.0));
+            w.step(&q);
+        }
+        w.link_pose(foot).translation.x - x0
+    };
+    let (grippy, slippery) = (slide(1.0), slide(0.02));
+    assert!(grippy.abs() < 0.002, "feet moved {grippy} m on mu = 1");
+    // Net 10 - 4 N on 20.4 kg for 1 s: about 0.15 m.
+    assert!(slippery > 0.08, "feet slid only {slippery} m on mu = 0.02");
+}
