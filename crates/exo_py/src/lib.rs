@@ -1,1 +1,245 @@
+//! `exorl._core`: the batched exoskeleton environment and model queries for Python.
+//!
+//! Thin by design: arrays cross as numpy buffers allocated once and written in place, the GIL
+//! is released while the batch steps, and every core error becomes an `exorl` exception.
 
+mod errors;
+
+use errors::{to_pyerr, ConfigError, ExorlError, SimulationError, UrdfError};
+use exo_core::batch::{load_model, BatchEnv};
+use exo_core::config::{EnvConfig, PRESETS_TOML};
+use exo_core::env::OBS_DIM;
+use exo_core::names::{JOINTS, NUM_JOINTS};
+use numpy::ndarray::IxDyn;
+use numpy::prelude::*;
+use numpy::{PyArray1, PyArray2, PyArrayDyn, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// A batch of squat environments with preallocated output arrays.
+#[pyclass(module = "exorl._core", name = "BatchEnv")]
+struct PyBatchEnv {
+    inner: BatchEnv,
+    obs: Py<PyArray2<f32>>,
+    final_obs: Py<PyArray2<f32>>,
+    reward: Py<PyArray1<f32>>,
+    terminated: Py<PyArray1<bool>>,
+    truncated: Py<PyArray1<bool>>,
+    info: Vec<(String, Py<PyArrayDyn<f32>>)>,
+}
+
+impl PyBatchEnv {
+    /// Writes observations and infos of the batch's current state into the buffers.
+    fn write_outputs(&self, py: Python<'_>, with_step: bool) -> PyResult<()> {
+        self.inner.write_obs(self.obs.bind(py).try_readwrite()?.as_slice_mut()?);
+        for (name, buf) in &self.info {
+            self.inner.write_info(name, buf.bind(py).try_readwrite()?.as_slice_mut()?);
+        }
+        if with_step {
+            self.inner.write_final_obs(self.final_obs.bind(py).try_readwrite()?.as_slice_mut()?);
+            self.inner.write_step(
+                self.reward.bind(py).try_readwrite()?.as_slice_mut()?,
+                self.terminated.bind(py).try_readwrite()?.as_slice_mut()?,
+                self.truncated.bind(py).try_readwrite()?.as_slice_mut()?,
+            );
+        }
+        Ok(())
+    }
+}
+
+#[pymethods]
+impl PyBatchEnv {
+    /// Builds `num_envs` environments of preset `preset` with `overrides` (a JSON object).
+    #[new]
+    #[pyo3(signature = (preset, num_envs, seed, overrides = "{}"))]
+    fn new(py: Python<'_>, preset: &str, num_envs: usize, seed: u64, overrides: &str) -> PyResult<Self> {
+        let cfg = EnvConfig::resolve(preset, overrides).map_err(to_pyerr)?;
+        let inner = py.detach(|| BatchEnv::new(cfg, num_envs, seed)).map_err(to_pyerr)?;
+        let info = inner
+            .info_fields()
+            .into_iter()
+            .map(|(name, shape, _)| {
+                let full: Vec<usize> = std::iter::once(num_envs).chain(shape).collect();
+                (name.to_string(), PyArrayDyn::<f32>::zeros(py, IxDyn(&full), false).unbind())
+            })
+            .collect();
+        let env = Self {
+            inner,
+            obs: PyArray2::zeros(py, [num_envs, OBS_DIM], false).unbind(),
+            final_obs: PyArray2::zeros(py, [num_envs, OBS_DIM], false).unbind(),
+            reward: PyArray1::zeros(py, num_envs, false).unbind(),
+            terminated: PyArray1::zeros(py, num_envs, false).unbind(),
+            truncated: PyArray1::zeros(py, num_envs, false).unbind(),
+            info,
+        };
+        env.write_outputs(py, false)?;
+        Ok(env)
+    }
+
+    /// Resets every environment (reseeding from `seed` if given) and refreshes the buffers.
+    #[pyo3(signature = (seed = None))]
+    fn reset(&mut self, py: Python<'_>, seed: Option<u64>) -> PyResult<()> {
+        let inner = &mut self.inner;
+        py.detach(|| inner.reset(seed)).map_err(to_pyerr)?;
+        self.write_outputs(py, false)
+    }
+
+    /// Steps all environments with `actions` (float32, shape (num_envs, 8)), GIL released.
+    fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f32>) -> PyResult<()> {
+        let shape = actions.shape();
+        if shape != [self.inner.num_envs(), NUM_JOINTS] {
+            return Err(PyValueError::new_err(format!("actions: expected shape ({}, {NUM_JOINTS}), got {shape:?}", self.inner.num_envs())));
+        }
+        let a = actions.as_slice()?;
+        let inner = &mut self.inner;
+        py.detach(|| inner.step(a)).map_err(to_pyerr)?;
+        self.write_outputs(py, true)
+    }
+
+    /// Closes the batch; later calls raise `SimulationError`.
+    fn close(&mut self) {
+        self.inner.close();
+    }
+
+    /// Observations (num_envs, obs_dim); the same array is rewritten by every step.
+    #[getter]
+    fn obs(&self, py: Python<'_>) -> Py<PyArray2<f32>> {
+        self.obs.clone_ref(py)
+    }
+
+    /// Final observations of the episodes the last step ended (rows of other envs are stale).
+    #[getter]
+    fn final_obs(&self, py: Python<'_>) -> Py<PyArray2<f32>> {
+        self.final_obs.clone_ref(py)
+    }
+
+    /// Rewards of the last step.
+    #[getter]
+    fn reward(&self, py: Python<'_>) -> Py<PyArray1<f32>> {
+        self.reward.clone_ref(py)
+    }
+
+    /// Terminated (fell) flags of the last step.
+    #[getter]
+    fn terminated(&self, py: Python<'_>) -> Py<PyArray1<bool>> {
+        self.terminated.clone_ref(py)
+    }
+
+    /// Truncated (time limit) flags of the last step.
+    #[getter]
+    fn truncated(&self, py: Python<'_>) -> Py<PyArray1<bool>> {
+        self.truncated.clone_ref(py)
+    }
+
+    /// Info arrays by name, each (num_envs, ...); for an env reset by the last step they describe its final step.
+    #[getter]
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, buf) in &self.info {
+            d.set_item(name, buf.clone_ref(py))?;
+        }
+        Ok(d)
+    }
+
+    /// Names of the info fields that hold 0/1 flags.
+    #[getter]
+    fn flag_fields(&self) -> Vec<&'static str> {
+        self.inner.info_fields().into_iter().filter(|f| f.2).map(|f| f.0).collect()
+    }
+
+    /// Number of environments.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.num_envs()
+    }
+
+    /// Threads stepping the batch.
+    #[getter]
+    fn num_threads(&self) -> usize {
+        self.inner.num_threads()
+    }
+
+    /// Per-joint lower and upper action bounds.
+    #[getter]
+    fn action_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let (lo, hi) = self.inner.action_bounds();
+        (lo.to_vec(), hi.to_vec())
+    }
+
+    /// The resolved configuration as TOML.
+    #[getter]
+    fn config_toml(&self) -> String {
+        self.inner.config().to_toml()
+    }
+
+    /// Control steps per episode.
+    #[getter]
+    fn episode_steps(&self) -> usize {
+        self.inner.env(0).episode_steps()
+    }
+
+    /// World poses of environment `i`'s links, (links, 7): position (m) then quaternion (x, y, z, w).
+    fn link_poses<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if i >= self.inner.num_envs() {
+            return Err(PyValueError::new_err(format!("environment index {i} out of range 0..{}", self.inner.num_envs())));
+        }
+        let rows: Vec<Vec<f64>> = self.inner.env(i).link_poses().iter().map(|p| {
+            let q = p.rotation.quaternion();
+            vec![p.translation.x, p.translation.y, p.translation.z, q.i, q.j, q.k, q.w]
+        }).collect();
+        Ok(PyArray2::from_vec2(py, &rows)?)
+    }
+}
+
+/// Model facts of a preset: total mass, DoF, joint names, link names and masses, geometry.
+#[pyfunction]
+#[pyo3(signature = (preset, overrides = "{}"))]
+fn model_info<'py>(py: Python<'py>, preset: &str, overrides: &str) -> PyResult<Bound<'py, PyDict>> {
+    let cfg = EnvConfig::resolve(preset, overrides).map_err(to_pyerr)?;
+    let m = load_model(&cfg).map_err(to_pyerr)?;
+    let d = PyDict::new(py);
+    d.set_item("total_mass", m.total_mass())?;
+    d.set_item("dof", m.dof())?;
+    d.set_item("joint_names", JOINTS.to_vec())?;
+    d.set_item("joint_limits", m.joint_limits().to_vec())?;
+    d.set_item("effort_limits", m.effort_limits().to_vec())?;
+    let masses = PyDict::new(py);
+    for l in &m.links {
+        masses.set_item(&l.name, l.mass)?;
+    }
+    d.set_item("body_masses", masses)?;
+    d.set_item("link_names", m.links.iter().map(|l| l.name.clone()).collect::<Vec<_>>())?;
+    d.set_item("obs_dim", OBS_DIM)?;
+    d.set_item("action_dim", NUM_JOINTS)?;
+    d.set_item("urdf", exo_core::model::EXO_URDF)?;
+    Ok(d)
+}
+
+/// The presets file (TOML text) every number comes from.
+#[pyfunction]
+fn presets_toml() -> &'static str {
+    PRESETS_TOML
+}
+
+/// The resolved configuration of `preset` with `overrides`, as TOML.
+#[pyfunction]
+#[pyo3(signature = (preset, overrides = "{}"))]
+fn resolve_config(preset: &str, overrides: &str) -> PyResult<String> {
+    Ok(EnvConfig::resolve(preset, overrides).map_err(to_pyerr)?.to_toml())
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add_class::<PyBatchEnv>()?;
+    m.add_function(wrap_pyfunction!(model_info, m)?)?;
+    m.add_function(wrap_pyfunction!(presets_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
+    m.add("ExorlError", py.get_type::<ExorlError>())?;
+    m.add("UrdfError", py.get_type::<UrdfError>())?;
+    m.add("ConfigError", py.get_type::<ConfigError>())?;
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
+    m.add("OBS_DIM", OBS_DIM)?;
+    Ok(())
+}

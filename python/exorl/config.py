@@ -1,0 +1,40 @@
+"""The presets file (compiled into the native module) and typed access to its sections."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from typing import Any
+
+from exorl import _core
+
+#: Reward terms, in the order of `info["reward_terms"]`.
+REWARD_TERMS = ("p", "v", "e", "root", "com", "cop", "torque")
+
+
+def presets() -> dict[str, Any]:
+    """The whole presets file as a dict: ``env``, ``presets`` and ``ppo`` sections."""
+    return tomllib.loads(_core.presets_toml())
+
+
+def overrides_json(overrides: dict[str, Any]) -> str:
+    """Encodes env overrides (dotted keys or the short aliases) for the native module."""
+    return json.dumps(overrides)
+
+
+def resolve_config(config: str = "case1", **overrides: Any) -> dict[str, Any]:
+    """The fully resolved environment config of a preset with overrides (raises ConfigError)."""
+    return tomllib.loads(_core.resolve_config(config, overrides_json(overrides)))
+
+
+def model_info(config: str = "case1", **overrides: Any) -> dict[str, Any]:
+    """Total mass (kg), DoF, joint names and limits, per-body masses of a preset's model."""
+    return _core.model_info(config, overrides_json(overrides))
+
+
+def ppo_preset(name: str) -> dict[str, Any]:
+    """The `[ppo.<name>]` section of the presets file (raises ConfigError for unknown names)."""
+    table = presets()["ppo"]
+    if name not in table:
+        raise _core.ConfigError(f"unknown PPO preset {name!r} (known: {', '.join(table)})")
+    return dict(table[name])
