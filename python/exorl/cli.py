@@ -1,0 +1,73 @@
+"""The `exorl` command: one sub-command per task, each a dataclass of options.
+
+Each command module defines an options dataclass (a `help` string in every field's metadata)
+and a `run(opts)` function; `COMMANDS` maps the sub-command name to them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import importlib
+import sys
+import typing
+
+#: sub-command -> (module, options class, one-line description)
+COMMANDS = {
+    "demo": ("exorl.demo", "DemoOptions", "short standing simulation printing GRF and CoP"),
+    "bench": ("exorl.bench", "BenchOptions", "env-steps per second of the batched env"),
+    "train": ("exorl.train", "TrainOptions", "train a PPO controller"),
+    "evaluate": ("exorl.evaluate", "EvaluateOptions", "evaluate a controller: figures, statistics, MCAP"),
+    "export": ("exorl.export", "ExportOptions", "export a policy to ONNX"),
+}
+
+
+def _add_options(parser: argparse.ArgumentParser, cls: type) -> None:
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        flag = "--" + f.name.replace("_", "-")
+        kind = hints[f.name]
+        help_text = f.metadata.get("help", "")
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+        if kind is bool:
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=default, help=help_text)
+        elif typing.get_origin(kind) is list:
+            (item,) = typing.get_args(kind)
+            parser.add_argument(flag, type=item, nargs="*", default=default, help=help_text)
+        else:
+            base = next((a for a in typing.get_args(kind) if a is not type(None)), kind)
+            required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING  # type: ignore[misc]
+            parser.add_argument(flag, type=base, default=None if required else default, required=required,
+                                help=f"{help_text} (default: {default})" if not required else help_text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the `exorl` command."""
+    parser = argparse.ArgumentParser(prog="exorl", description="exoskeleton squat RL toolkit")
+    sub = parser.add_subparsers(dest="command", required=True)
+    loaded = {}
+    for name, (module, cls_name, desc) in COMMANDS.items():
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as e:
+            if e.name != module:
+                raise
+            continue
+        cls = getattr(mod, cls_name)
+        p = sub.add_parser(name, help=desc, description=(cls.__doc__ or desc).strip())
+        _add_options(p, cls)
+        loaded[name] = (mod, cls)
+    args = parser.parse_args(argv)
+    mod, cls = loaded[args.command]
+    opts = cls(**{f.name: getattr(args, f.name) for f in dataclasses.fields(cls)})
+    from exorl import ExorlError
+
+    try:
+        return int(mod.run(opts) or 0)
+    except (ExorlError, FileNotFoundError, ValueError) as e:
+        print(f"exorl {args.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
