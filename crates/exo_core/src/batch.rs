@@ -6,6 +6,7 @@
 use crate::config::EnvConfig;
 use crate::env::{info_fields, ExoEnv, StepInfo, OBS_DIM};
 use crate::error::{ExoError, Result};
+use crate::human::HumanModel;
 use crate::model::Model;
 use crate::motion::{Motion, RefTable};
 use crate::names::NUM_JOINTS;
@@ -72,12 +73,13 @@ impl BatchEnv {
         }
         let model = Arc::new(load_model(&cfg)?);
         let table = Arc::new(RefTable::new(&model, &load_motion(&cfg)?, cfg.sim.control_hz));
+        let human = if cfg.human.enabled { Some(Arc::new(HumanModel::load(&cfg.human)?)) } else { None };
         let threads = if cfg.batch.num_threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { cfg.batch.num_threads };
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| ExoError::Config(format!("thread pool: {e}")))?;
         let cfg = Arc::new(cfg);
         let slots = (0..num_envs)
             .map(|i| {
-                let env = ExoEnv::new(cfg.clone(), model.clone(), table.clone(), env_seed(seed, i))?;
+                let env = ExoEnv::new(cfg.clone(), model.clone(), table.clone(), human.clone(), env_seed(seed, i))?;
                 Ok(Slot { info: env.info().clone(), sample: env.sample().clone(), env, reward: 0.0, terminated: false, truncated: false, final_obs: vec![0.0; OBS_DIM], error: None })
             })
             .collect::<Result<Vec<_>>>()?;

@@ -184,12 +184,38 @@ pub struct PerturbationConfig {
     pub smoothing_s: f64,
 }
 
-/// Human coupling (Case 3).
+/// Human coupling (Case 3): springs, straps and the human's passive joints.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct HumanConfig {
     /// Whether the passive human is strapped in.
     pub enabled: bool,
+    /// Human URDF path; empty for the bundled model.
+    pub urdf: String,
+    /// Pelvis-waist vertical spring stiffness, N/m.
+    pub k_pelvis: f64,
+    /// Pelvis-waist damping, N·s/m.
+    pub c_pelvis: f64,
+    /// Stiffness of each strap spring, N/m.
+    pub k_strap: f64,
+    /// Damping of each strap spring, N·s/m.
+    pub c_strap: f64,
+    /// Radius of the strap springs' anchors around the segment axis, m.
+    pub strap_radius: f64,
+    /// Thigh strap centre below the hip, m.
+    pub femur_strap: f64,
+    /// Shank strap centre below the knee, m.
+    pub tibia_strap: f64,
+    /// Passive stiffness per hip DoF, N·m/rad.
+    pub hip_stiffness: f64,
+    /// Passive knee stiffness, N·m/rad.
+    pub knee_stiffness: f64,
+    /// Passive stiffness per ankle DoF, N·m/rad.
+    pub ankle_stiffness: f64,
+    /// Passive damping of every human DoF, N·m·s/rad.
+    pub joint_damping: f64,
+    /// Whether randomization also scales the human's masses.
+    pub randomize_mass: bool,
 }
 
 /// Reference motion.

@@ -22,7 +22,8 @@ use crate::names::{NUM_FEET, NUM_JOINTS, PERTURBED, SENSORS_PER_FOOT};
 use crate::perturb::{Perturbation, NUM_PERTURBED};
 use crate::randomize::Sample;
 use crate::reward::{self, Errors};
-use crate::world::{ExoWorld, WorldParams};
+use crate::human::HumanModel;
+use crate::world::{ExoWorld, HumanParams, WorldParams};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier3d::na::{Isometry3, Point3, Vector3};
@@ -114,6 +115,7 @@ pub struct ExoEnv {
     cfg: Arc<EnvConfig>,
     model: Arc<Model>,
     table: Arc<RefTable>,
+    human: Option<Arc<HumanModel>>,
     world: ExoWorld,
     rng: ChaCha8Rng,
     filter: LowPass,
@@ -132,8 +134,13 @@ pub struct ExoEnv {
 }
 
 /// Builds the world parameters for a drawn sample.
-fn world_params(cfg: &EnvConfig, s: &Sample) -> WorldParams {
+fn world_params(cfg: &EnvConfig, s: &Sample, human: &Option<Arc<HumanModel>>) -> WorldParams {
     WorldParams {
+        human: human.as_ref().map(|m| HumanParams {
+            model: m.clone(),
+            cfg: cfg.human.clone(),
+            mass_scale: if cfg.human.randomize_mass { s.human_mass } else { 1.0 },
+        }),
         dt: 1.0 / cfg.sim.physics_hz,
         solver_iterations: cfg.sim.solver_iterations,
         gravity: cfg.sim.gravity,
@@ -149,17 +156,19 @@ fn world_params(cfg: &EnvConfig, s: &Sample) -> WorldParams {
 }
 
 impl ExoEnv {
-    /// Creates an environment (already reset) with its own random generator seeded by `seed`.
-    pub fn new(cfg: Arc<EnvConfig>, model: Arc<Model>, table: Arc<RefTable>, seed: u64) -> Result<Self> {
+    /// Creates an environment (already reset) with its own random generator seeded by `seed`;
+    /// `human` is the strapped-in human of Case 3, if any.
+    pub fn new(cfg: Arc<EnvConfig>, model: Arc<Model>, table: Arc<RefTable>, human: Option<Arc<HumanModel>>, seed: u64) -> Result<Self> {
         let sample = Sample::nominal(model.links.len());
         let q = table.at(0).q;
-        let world = ExoWorld::new(model.clone(), &world_params(&cfg, &sample), &table.at(0).root, &q)?;
+        let world = ExoWorld::new(model.clone(), &world_params(&cfg, &sample, &human), &table.at(0).root, &q)?;
         let mut env = Self {
             filter: LowPass::new(NUM_JOINTS, cfg.action.filter_cutoff_hz, cfg.sim.control_hz),
             perturbation: Perturbation::new(&cfg.perturbation),
             cfg,
             model,
             table,
+            human,
             world,
             rng: ChaCha8Rng::seed_from_u64(seed),
             sample,
@@ -217,7 +226,7 @@ impl ExoEnv {
             0
         };
         let start = self.table.at(self.phase0);
-        self.world = ExoWorld::new(self.model.clone(), &world_params(&self.cfg, &self.sample), &start.root, &start.q)?;
+        self.world = ExoWorld::new(self.model.clone(), &world_params(&self.cfg, &self.sample, &self.human), &start.root, &start.q)?;
         self.perturbation = Perturbation::new(&self.cfg.perturbation);
         self.filter.reset(&start.q);
         self.prev_target = start.q;
@@ -383,6 +392,7 @@ impl ExoEnv {
         let v = w.joint_velocities();
         let tau = w.torques();
         let com = w.centre_of_mass();
+        let exo_com = w.exo_centre_of_mass();
         let feet_world = self.model.feet.map(|f| w.link_pose(f).translation.vector);
         let feet = reward::feet_in_pelvis(&pelvis, &feet_world);
         let (root_pos, root_rot) = reward::root_errors(&pelvis, &r.root);
@@ -392,7 +402,7 @@ impl ExoEnv {
             end_effector: (feet[0] - r.feet[0]).norm_squared() + (feet[1] - r.feet[1]).norm_squared(),
             root_pos,
             root_rot,
-            com: (com - r.com).norm_squared(),
+            com: (exo_com - r.com).norm_squared(),
             torque: reward::torque_error(&tau),
         };
         let loaded = cops.map(|c| c.loaded);
@@ -417,6 +427,7 @@ impl ExoEnv {
         info.target = self.target;
         info.ref_pos = r.q;
         info.perturbation_forces = self.perturbation.forces.map(|f| [f.x, f.y, f.z]);
+        info.strap_forces = w.strap_forces().map(|f| [f.x, f.y, f.z]);
         info.fell = fell;
         info.time = self.step as f64 / self.cfg.sim.control_hz;
     }
@@ -454,7 +465,7 @@ impl ExoEnv {
             "inertia_scale" => sample.inertia.iter().for_each(|v| put(*v)),
             "com_scale" => sample.com.iter().for_each(|v| put(*v)),
             "link_masses" => self.model.links.iter().zip(&sample.mass).for_each(|(l, k)| put(l.mass * k)),
-            "total_mass" => put(self.model.links.iter().zip(&sample.mass).map(|(l, k)| l.mass * k).sum()),
+            "total_mass" => put(self.world.total_mass()),
             other => unreachable!("unknown info field {other}"),
         }
     }

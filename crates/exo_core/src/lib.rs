@@ -18,6 +18,7 @@ pub mod reward;
 
 pub use error::{ExoError, Result};
 pub use model::Model;
+pub mod human;
 pub mod kinematics;
 pub mod motion;
 pub mod world;

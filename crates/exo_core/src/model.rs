@@ -150,12 +150,7 @@ impl Model {
 
     /// Parses and validates URDF text; `source` names it in errors.
     pub fn from_xml(xml: &str, source: impl AsRef<Path>) -> Result<Self> {
-        let source = source.as_ref().to_path_buf();
-        let robot = urdf_rs::read_from_string(xml).map_err(|e| ExoError::UrdfMalformed {
-            path: source.clone(),
-            reason: e.to_string(),
-        })?;
-        build(robot, source)
+        build(xml, source.as_ref().to_path_buf())
     }
 
     /// Index of the link called `name`.
@@ -214,15 +209,26 @@ fn shape(g: &urdf_rs::Geometry, source: &Path) -> Result<Shape> {
     })
 }
 
-fn build(robot: urdf_rs::Robot, source: PathBuf) -> Result<Model> {
+/// A parsed kinematic tree: links (root first), joints (parents before children) and each link's
+/// sensor solids (collisions named `sensor_*`).
+pub(crate) struct Tree {
+    pub links: Vec<Link>,
+    pub joints: Vec<Joint>,
+    pub sensors: Vec<Vec<Solid>>,
+}
+
+/// Parses URDF text into a tree rooted at the link `root`.
+pub(crate) fn parse_tree(xml: &str, source: &Path, root_name: &str) -> Result<Tree> {
+    let robot = urdf_rs::read_from_string(xml).map_err(|e| ExoError::UrdfMalformed { path: source.to_path_buf(), reason: e.to_string() })?;
+    let source = source.to_path_buf();
     let err = |reason: String| ExoError::UrdfModel { path: source.clone(), reason };
     // Root first, then the others in file order.
     let mut order: Vec<usize> = (0..robot.links.len()).collect();
     let root = robot
         .links
         .iter()
-        .position(|l| l.name == PELVIS)
-        .ok_or_else(|| err(format!("required link `{PELVIS}` is missing")))?;
+        .position(|l| l.name == root_name)
+        .ok_or_else(|| err(format!("required link `{root_name}` is missing")))?;
     order.retain(|&i| i != root);
     order.insert(0, root);
 
@@ -310,14 +316,20 @@ fn build(robot: urdf_rs::Robot, source: PathBuf) -> Result<Model> {
             });
         }
         if rest.len() == before {
-            return Err(err(format!("joint `{}` is not connected to the root `{PELVIS}`", rest[0].name)));
+            return Err(err(format!("joint `{}` is not connected to the root `{root_name}`", rest[0].name)));
         }
         pending = rest;
     }
     if let Some(i) = placed.iter().position(|p| !p) {
-        return Err(err(format!("link `{}` is not connected to the root `{PELVIS}`", links[i].name)));
+        return Err(err(format!("link `{}` is not connected to the root `{root_name}`", links[i].name)));
     }
+    Ok(Tree { links, joints, sensors: sensor_solids })
+}
 
+fn build(xml: &str, source: PathBuf) -> Result<Model> {
+    let err = |reason: String| ExoError::UrdfModel { path: source.clone(), reason };
+    let Tree { links, joints, sensors: sensor_solids } = parse_tree(xml, &source, PELVIS)?;
+    let index = |name: &str| links.iter().position(|l: &Link| l.name == name);
     let mut actuated = [0; NUM_JOINTS];
     for (k, name) in JOINTS.iter().enumerate() {
         let j = joints.iter().position(|j| j.name == *name).ok_or_else(|| err(format!("required joint `{name}` is missing")))?;

@@ -28,3 +28,25 @@ pub const REWARD_TERMS: [&str; 7] = ["p", "v", "e", "root", "com", "cop", "torqu
 
 /// Bodies that receive perturbation forces, in the order of `perturbation_forces` arrays.
 pub const PERTURBED: [&str; 5] = ["pelvis", "thigh_l", "thigh_r", "shank_l", "shank_r"];
+
+/// The human's root link (head-arms-trunk).
+pub const HUMAN_PELVIS: &str = "human_pelvis";
+/// Human links carrying the femur straps, left then right.
+pub const HUMAN_THIGHS: [&str; NUM_FEET] = ["human_thigh_l", "human_thigh_r"];
+/// Human links carrying the tibia straps, left then right.
+pub const HUMAN_SHANKS: [&str; NUM_FEET] = ["human_shank_l", "human_shank_r"];
+/// Human feet, welded to the exoskeleton's feet, left then right.
+pub const HUMAN_FEET: [&str; NUM_FEET] = ["human_foot_l", "human_foot_r"];
+/// Human joints that start at an exoskeleton joint's angle (the others start at zero).
+pub const HUMAN_FOLLOWS: [(&str, &str); NUM_JOINTS] = [
+    ("human_hip_flex_l", "hip_l"),
+    ("human_knee_l", "knee_l"),
+    ("human_ankle_dp_l", "ankle_dp_l"),
+    ("human_ankle_ie_l", "ankle_ie_l"),
+    ("human_hip_flex_r", "hip_r"),
+    ("human_knee_r", "knee_r"),
+    ("human_ankle_dp_r", "ankle_dp_r"),
+    ("human_ankle_ie_r", "ankle_ie_r"),
+];
+/// Straps, in the order of `strap_forces` arrays.
+pub const STRAPS: [&str; 5] = ["pelvis", "femur_l", "femur_r", "tibia_l", "tibia_r"];

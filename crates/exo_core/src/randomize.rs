@@ -19,12 +19,14 @@ pub struct Sample {
     pub inertia: Vec<f64>,
     /// Per-link centre-of-mass offset scale.
     pub com: Vec<f64>,
+    /// Scale of the human's masses (used only where the config randomizes them).
+    pub human_mass: f64,
 }
 
 impl Sample {
     /// The nominal dynamics for `links` links.
     pub fn nominal(links: usize) -> Self {
-        Self { friction: 1.0, mass: vec![1.0; links], strength: [1.0; NUM_JOINTS], latency: 0.0, inertia: vec![1.0; links], com: vec![1.0; links] }
+        Self { friction: 1.0, mass: vec![1.0; links], strength: [1.0; NUM_JOINTS], latency: 0.0, inertia: vec![1.0; links], com: vec![1.0; links], human_mass: 1.0 }
     }
 
     /// Draws every parameter independently and uniformly from `ranges` (per link / per joint
@@ -37,6 +39,7 @@ impl Sample {
         let latency = u(ranges.latency);
         let inertia = (0..links).map(|_| u(ranges.inertia)).collect();
         let com = (0..links).map(|_| u(ranges.com)).collect();
-        Self { friction, mass, strength, latency, inertia, com }
+        let human_mass = u(ranges.mass);
+        Self { friction, mass, strength, latency, inertia, com, human_mass }
     }
 }

@@ -9,6 +9,7 @@ use errors::{to_pyerr, ConfigError, ExorlError, SimulationError, UrdfError};
 use exo_core::batch::{load_model, BatchEnv};
 use exo_core::config::{EnvConfig, PRESETS_TOML};
 use exo_core::env::OBS_DIM;
+use exo_core::human::HumanModel;
 use exo_core::names::{JOINTS, NUM_JOINTS};
 use numpy::ndarray::IxDyn;
 use numpy::prelude::*;
@@ -198,14 +199,16 @@ impl PyBatchEnv {
 fn model_info<'py>(py: Python<'py>, preset: &str, overrides: &str) -> PyResult<Bound<'py, PyDict>> {
     let cfg = EnvConfig::resolve(preset, overrides).map_err(to_pyerr)?;
     let m = load_model(&cfg).map_err(to_pyerr)?;
+    let human = if cfg.human.enabled { Some(HumanModel::load(&cfg.human).map_err(to_pyerr)?) } else { None };
     let d = PyDict::new(py);
-    d.set_item("total_mass", m.total_mass())?;
+    d.set_item("total_mass", m.total_mass() + human.as_ref().map_or(0.0, |h| h.total_mass()))?;
+    d.set_item("exo_mass", m.total_mass())?;
     d.set_item("dof", m.dof())?;
     d.set_item("joint_names", JOINTS.to_vec())?;
     d.set_item("joint_limits", m.joint_limits().to_vec())?;
     d.set_item("effort_limits", m.effort_limits().to_vec())?;
     let masses = PyDict::new(py);
-    for l in &m.links {
+    for l in m.links.iter().chain(human.iter().flat_map(|h| h.links.iter())) {
         masses.set_item(&l.name, l.mass)?;
     }
     d.set_item("body_masses", masses)?;
@@ -213,6 +216,7 @@ fn model_info<'py>(py: Python<'py>, preset: &str, overrides: &str) -> PyResult<B
     d.set_item("obs_dim", OBS_DIM)?;
     d.set_item("action_dim", NUM_JOINTS)?;
     d.set_item("urdf", exo_core::model::EXO_URDF)?;
+    d.set_item("human_urdf", exo_core::human::HUMAN_URDF)?;
     Ok(d)
 }
 

@@ -1,0 +1,115 @@
+//! The passive human of Case 3 (`urdf/human.urdf`) and its coupling to the exoskeleton:
+//! a vertical pelvis spring on a prismatic joint, four springs 90° apart at each femur and tibia
+//! strap, and welded feet.
+
+use crate::config::HumanConfig;
+use crate::error::{ExoError, Result};
+use crate::model::{parse_tree, Joint, JointKind, Link};
+use crate::names::{HUMAN_FEET, HUMAN_FOLLOWS, HUMAN_PELVIS, HUMAN_SHANKS, HUMAN_THIGHS};
+use rapier3d::na::Vector3;
+use std::path::{Path, PathBuf};
+
+/// The text of `urdf/human.urdf`, compiled in.
+pub const HUMAN_URDF: &str = include_str!("../../../urdf/human.urdf");
+
+/// A loaded human: a tree rooted at the head-arms-trunk link.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HumanModel {
+    /// Where it was loaded from.
+    pub source: PathBuf,
+    /// Links, root first.
+    pub links: Vec<Link>,
+    /// Joints, parents before children.
+    pub joints: Vec<Joint>,
+}
+
+impl HumanModel {
+    /// Parses and checks human URDF text.
+    pub fn from_xml(xml: &str, source: impl AsRef<Path>) -> Result<Self> {
+        let source = source.as_ref().to_path_buf();
+        let tree = parse_tree(xml, &source, HUMAN_PELVIS)?;
+        let m = Self { source: source.clone(), links: tree.links, joints: tree.joints };
+        for name in HUMAN_THIGHS.iter().chain(&HUMAN_SHANKS).chain(&HUMAN_FEET) {
+            if m.link_index(name).is_none() {
+                return Err(ExoError::UrdfModel { path: source.clone(), reason: format!("required link `{name}` is missing") });
+            }
+        }
+        for (joint, _) in HUMAN_FOLLOWS {
+            if !m.joints.iter().any(|j| j.name == joint && j.kind == JointKind::Revolute) {
+                return Err(ExoError::UrdfModel { path: source.clone(), reason: format!("required revolute joint `{joint}` is missing") });
+            }
+        }
+        Ok(m)
+    }
+
+    /// The human of `urdf/human.urdf`, or of the path in `cfg.urdf`.
+    pub fn load(cfg: &HumanConfig) -> Result<Self> {
+        if cfg.urdf.is_empty() {
+            Self::from_xml(HUMAN_URDF, "urdf/human.urdf")
+        } else {
+            let xml = std::fs::read_to_string(&cfg.urdf).map_err(|e| ExoError::UrdfNotFound { path: cfg.urdf.clone().into(), reason: e.to_string() })?;
+            Self::from_xml(&xml, &cfg.urdf)
+        }
+    }
+
+    /// Index of the link called `name`.
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    /// Total mass, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.links.iter().map(|l| l.mass).sum()
+    }
+
+    /// Passive stiffness of a human joint by name, N·m/rad.
+    pub fn stiffness(cfg: &HumanConfig, joint: &str) -> f64 {
+        if joint.contains("hip") {
+            cfg.hip_stiffness
+        } else if joint.contains("knee") {
+            cfg.knee_stiffness
+        } else {
+            cfg.ankle_stiffness
+        }
+    }
+}
+
+/// Force of a linear spring-damper of zero rest length on its human anchor, N (the exoskeleton
+/// anchor receives the opposite): `-k (p_h - p_e) - c (v_h - v_e)`.
+pub fn spring_force(k: f64, c: f64, p_human: &Vector3<f64>, p_exo: &Vector3<f64>, v_human: &Vector3<f64>, v_exo: &Vector3<f64>) -> Vector3<f64> {
+    -k * (p_human - p_exo) - c * (v_human - v_exo)
+}
+
+/// The four anchor offsets of a strap around a segment's axis (the link's z), in the link frame:
+/// at `depth` below the joint, `radius` out, 90° apart (front, left, back, right).
+pub fn strap_anchors(depth: f64, radius: f64) -> [Vector3<f64>; 4] {
+    [
+        Vector3::new(radius, 0.0, -depth),
+        Vector3::new(0.0, radius, -depth),
+        Vector3::new(-radius, 0.0, -depth),
+        Vector3::new(0.0, -radius, -depth),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::EnvConfig;
+
+    #[test]
+    fn bundled_human_is_61_kg() {
+        let cfg = EnvConfig::resolve("case3", "").unwrap();
+        let h = HumanModel::load(&cfg.human).unwrap();
+        assert!((h.total_mass() - 61.0).abs() < 1e-6, "{}", h.total_mass());
+    }
+
+    #[test]
+    fn hookes_law_and_newtons_third_law() {
+        let (ph, pe) = (Vector3::new(0.1, 0.0, 0.5), Vector3::new(0.1, 0.003, 0.5));
+        let f = spring_force(2000.0, 0.0, &ph, &pe, &Vector3::zeros(), &Vector3::zeros());
+        // Displaced 3 mm: k x = 6 N pulling the human anchor towards the exoskeleton's.
+        assert!((f - Vector3::new(0.0, 6.0, 0.0)).norm() < 1e-9);
+        let g = -spring_force(2000.0, 0.0, &ph, &pe, &Vector3::zeros(), &Vector3::zeros());
+        assert!((f + g).norm() <= 1e-6 * f.norm());
+    }
+}
