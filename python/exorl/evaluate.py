@@ -1,0 +1,294 @@
+"""`exorl evaluate`: deterministic rollouts of a controller in the batched env, the paper's
+statistics (``summary.json``), its figures (PNG) and a Foxglove-ready MCAP log of environment 0.
+
+Every environment runs exactly one episode from the reference's first frame (no reference-state
+initialisation): all start together, and an environment that falls is masked out from its fall on
+(its autoreset episode is ignored). Conventions of the statistics:
+
+- steps of an environment after its fall count as reward 0 in the per-cycle rewards and in the
+  reward-over-time figure; every other statistic is over the steps each environment lived;
+- a foot's CoP is in the stable region S when the foot bears load and the CoP lies inside the
+  ``stable_region`` rectangle (lateral x forward, centred on the foot's centre); an unloaded foot
+  counts as outside;
+- torque peaks are of |tau| over all environments ("max") and the median over environments of each
+  one's own peak ("median_env", the figure to compare with the paper's single rollout).
+
+Controllers: ``policy`` (the checkpoint's mean action, clipped to the action bounds) and
+``pd-reference`` (no learning: residual action 0, i.e. the PD targets are the reference pose).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+from tqdm import tqdm
+
+import exorl
+from exorl.config import REWARD_TERMS
+from exorl.policy_io import RUN_CONFIG, EvaluationError, check_interface, interface_overrides, load_for_env
+
+CONTROLLERS = ("policy", "pd-reference")
+#: Bodies of ``info["perturbation_forces"]`` and ``info["strap_forces"]``, in array order.
+FORCE_BODIES = ("hip", "femur_l", "femur_r", "tibia_l", "tibia_r")
+FEET = ("left", "right")
+
+
+@dataclass
+class EvaluateOptions:
+    """Evaluate a controller: deterministic rollouts, summary.json, figures and rollout.mcap in --out."""
+
+    out: str = field(metadata={"help": "output folder (created)"})
+    checkpoint: str | None = field(default=None, metadata={"help": "model_<updates>.pt of a run folder (policy controller)"})
+    controller: str = field(default="policy", metadata={"help": "policy | pd-reference (plain PD tracking of the reference, no learning)"})
+    config: str | None = field(default=None, metadata={"help": "env preset; default: the training's, else case1"})
+    envs: int = field(default=200, metadata={"help": "environments, one episode each"})
+    randomization: str = field(default="test", metadata={"help": "dynamics randomization ranges: none | train | test"})
+    perturbation_scale: float | None = field(default=None, metadata={"help": "scale of the perturbation forces (1.75 = robustness test); default: the preset's"})
+    cycles: int = field(default=3, metadata={"help": "squat cycles per episode"})
+    motion: str | None = field(default=None, metadata={"help": "reference motion; default: the preset's"})
+    seed: int = field(default=0, metadata={"help": "seed of the environments' randomization and perturbations"})
+    threads: int = field(default=0, metadata={"help": "threads of the batched env (0: all cores)"})
+    mcap: bool = field(default=True, metadata={"help": "write rollout.mcap of environment 0"})
+    figures: bool = field(default=True, metadata={"help": "write the PNG figures"})
+    progress: bool = field(default=True, metadata={"help": "show a progress bar"})
+
+
+@dataclass
+class Rollout:
+    """One episode per environment: ``T`` control steps (the longest episode), ``N`` environments.
+
+    Per-step arrays are (T, N, ...) and hold the step's info (for the step an env ended on, its final
+    step); ``alive`` (T, N) says which entries belong to the env's one episode. ``env0`` holds every
+    info array of environment 0 (T0, ...) plus ``action``, ``reward`` and ``link_poses`` (T0, L, 7).
+    """
+
+    alive: np.ndarray
+    reward: np.ndarray
+    reward_terms: np.ndarray
+    cop: np.ndarray
+    cop_loaded: np.ndarray
+    joint_pos: np.ndarray
+    ref_pos: np.ndarray
+    torque: np.ndarray
+    action: np.ndarray
+    perturbation_forces: np.ndarray
+    strap_forces: np.ndarray
+    fell: np.ndarray
+    length: np.ndarray
+    env0: dict[str, np.ndarray]
+    steps_per_cycle: int
+    control_hz: float
+
+    RECORDED = ("reward_terms", "cop", "cop_loaded", "joint_pos", "ref_pos", "torque",
+                "perturbation_forces", "strap_forces")
+
+
+def collect(env: exorl.SquatVecEnv, act: Callable[[np.ndarray], np.ndarray], seed: int,
+            steps_per_cycle: int, control_hz: float, progress: bool = True) -> Rollout:
+    """Run every env of ``env`` through one episode with ``act`` (obs (N, D) -> actions (N, A))."""
+    n, steps = env.num_envs, env.episode_steps
+    obs, _ = env.reset(seed=seed)
+    rec: dict[str, list[np.ndarray]] = {k: [] for k in (*Rollout.RECORDED, "alive", "reward", "action")}
+    env0: dict[str, list[np.ndarray]] = {}
+    active = np.ones(n, dtype=bool)
+    fell = np.zeros(n, dtype=bool)
+    length = np.zeros(n, dtype=np.int64)
+    poses_prev = env.link_poses(0)
+    low, high = env.single_action_space.low, env.single_action_space.high
+    bar = tqdm(total=steps, unit="step", desc="evaluate", dynamic_ncols=True, disable=not progress)
+    for _ in range(steps):
+        action = np.clip(act(obs), low, high).astype(np.float32)
+        obs, reward, terminated, truncated, info = env.step(action)
+        done = terminated | truncated
+        rec["alive"].append(active.copy())
+        rec["reward"].append(reward)
+        rec["action"].append(action)
+        for k in Rollout.RECORDED:
+            rec[k].append(info[k])
+        if active[0]:
+            # A reset env's link poses are those of its next episode: keep the last ones instead.
+            poses = poses_prev if done[0] else env.link_poses(0)
+            for k, v in info.items():
+                if not k.startswith(("final", "_final")):
+                    env0.setdefault(k, []).append(v[0])
+            env0.setdefault("action", []).append(action[0])
+            env0.setdefault("reward", []).append(reward[0])
+            env0.setdefault("link_poses", []).append(poses)
+            poses_prev = poses
+        length += active
+        fell |= active & (terminated | info["fell"])
+        active &= ~done
+        bar.update(1)
+        bar.set_postfix(alive=int(active.sum()), fell=int(fell.sum()), refresh=False)
+        if not active.any():
+            break
+    bar.close()
+    arrays = {k: np.stack(v) for k, v in rec.items()}
+    return Rollout(**arrays, fell=fell, length=length, env0={k: np.stack(v) for k, v in env0.items()},
+                   steps_per_cycle=steps_per_cycle, control_hz=control_hz)
+
+
+def in_region(cop: np.ndarray, loaded: np.ndarray, region: dict[str, float]) -> np.ndarray:
+    """(…, 2 feet) bool: foot loaded and CoP (…, 2 feet, lateral/forward) inside S."""
+    return loaded & (np.abs(cop[..., 0]) <= region["lateral"] / 2) & (np.abs(cop[..., 1]) <= region["forward"] / 2)
+
+
+def _named(values: np.ndarray, names: tuple[str, ...] | list[str]) -> dict[str, float]:
+    return {n: float(v) for n, v in zip(names, values)}
+
+
+def summarize(r: Rollout, region: dict[str, float], joints: list[str]) -> dict[str, Any]:
+    """The statistics of ``summary.json`` (see the module docstring for their conventions)."""
+    alive = r.alive
+    m = alive[..., None]
+    T, N = alive.shape
+    cycles = math.ceil(T / r.steps_per_cycle)
+    inside = in_region(r.cop, r.cop_loaded, region) & alive[..., None]
+    lived = alive.sum()
+    filled = np.where(alive, r.reward, 0.0)
+    pad = cycles * r.steps_per_cycle - T
+    per_cycle = np.pad(filled, ((0, pad), (0, 0))).reshape(cycles, r.steps_per_cycle, N).mean(1).T
+
+    abs_tau = np.where(m, np.abs(r.torque), 0.0)
+    first = abs_tau[: r.steps_per_cycle]
+
+    def peaks(a: np.ndarray) -> dict[str, dict[str, float]]:
+        per_env = a.max(0)  # (N, J)
+        return {"max": _named(per_env.max(0), joints), "median_env": _named(np.median(per_env, 0), joints)}
+
+    err = np.where(m, r.joint_pos - r.ref_pos, 0.0)
+    rms = np.sqrt((err ** 2).sum((0, 1)) / lived)
+
+    def force_peaks(f: np.ndarray) -> dict[str, float]:
+        mag = np.where(m, np.linalg.norm(f, axis=-1), 0.0)
+        return _named(mag.max((0, 1)), FORCE_BODIES)
+
+    both_loaded = alive & r.cop_loaded.all(-1)
+    lat_l, lat_r = r.cop[..., 0, 0][both_loaded], r.cop[..., 1, 0][both_loaded]
+    if lat_l.size > 1 and lat_l.std() > 1e-9 and lat_r.std() > 1e-9:
+        corr = float(np.corrcoef(lat_l, -lat_r)[0, 1])
+    else:
+        corr = 0.0
+    s = lat_l + lat_r if lat_l.size else np.zeros(1)
+    terms = (r.reward_terms * m).sum((0, 1)) / lived
+    return {
+        "episodes": int(N),
+        "fall_rate": float(r.fell.mean()),
+        "falls": int(r.fell.sum()),
+        "mean_episode_length_s": float(r.length.mean() / r.control_hz),
+        "episode_length_steps": [int(v) for v in r.length],
+        "cop_in_region_fraction": {"left": float(inside[..., 0].sum() / lived),
+                                   "right": float(inside[..., 1].sum() / lived),
+                                   "both": float(inside.all(-1).sum() / lived)},
+        "cop_loaded_fraction": {f: float((r.cop_loaded[..., i] & alive).sum() / lived) for i, f in enumerate(FEET)},
+        "reward_mean": float(r.reward[alive].mean()),
+        "reward_terms_mean": _named(terms, REWARD_TERMS),
+        "reward_per_cycle_mean": [float(v) for v in per_cycle.mean(0)],
+        "reward_per_cycle": [[float(v) for v in row] for row in per_cycle],
+        "peak_abs_torque": {"first_cycle": peaks(first), "overall": peaks(abs_tau)},
+        "rms_tracking_error": _named(rms, joints),
+        "peak_perturbation_force": force_peaks(r.perturbation_forces),
+        "peak_strap_force": force_peaks(r.strap_forces),
+        "cop_lateral_symmetry": {
+            "mean_left": float(lat_l.mean()) if lat_l.size else 0.0,
+            "mean_right": float(lat_r.mean()) if lat_r.size else 0.0,
+            "mean_sum": float(s.mean()),
+            "rms_sum": float(np.sqrt((s ** 2).mean())),
+            "correlation_left_vs_mirrored_right": corr,
+        },
+    }
+
+
+def env_overrides(opts: EvaluateOptions, iface: dict[str, Any]) -> dict[str, Any]:
+    """The evaluation env's overrides: the policy's interface (``iface``), then the conditions."""
+    overrides: dict[str, Any] = dict(iface)
+    overrides |= {"randomization": opts.randomization, "episode_cycles": opts.cycles, "rsi": False,
+                  "num_threads": opts.threads}
+    if opts.perturbation_scale is not None:
+        overrides["perturbation_scale"] = opts.perturbation_scale
+    if opts.motion is not None:
+        overrides["motion"] = opts.motion
+    if opts.controller == "pd-reference":
+        overrides.pop("action.mode", None)
+        overrides["action_mode"] = "residual"
+    return overrides
+
+
+def run(opts: EvaluateOptions) -> int:
+    """Evaluate and write everything into ``opts.out``; print the headline numbers."""
+    if opts.controller not in CONTROLLERS:
+        raise EvaluationError(f"--controller {opts.controller!r} is not one of {', '.join(CONTROLLERS)}")
+    if opts.envs < 1 or opts.cycles < 1:
+        raise EvaluationError("--envs and --cycles must be >= 1")
+    info = exorl.model_info(opts.config or "case1")
+    policy = None
+    config = opts.config or "case1"
+    iface: dict[str, Any] = {}
+    if opts.controller == "policy":
+        policy = load_for_env(opts.checkpoint, int(info["obs_dim"]), int(info["action_dim"]))
+        config = opts.config or policy.training.config or "case1"
+        iface = interface_overrides(policy.training)
+        if policy.training.resolved is None:
+            print(f"exorl evaluate: warning: {opts.checkpoint} says nothing of its training env (no run "
+                  f"metadata, no {RUN_CONFIG} beside it); using {config}'s action settings"
+                  + (f" with its PPO config's {iface}" if iface else ""),
+                  file=sys.stderr)
+    overrides = env_overrides(opts, iface)
+    resolved = exorl.resolve_config(config, **overrides)
+    if policy is not None:
+        check_interface(opts.checkpoint, policy.training, resolved)
+    env = exorl.make_vec(config, num_envs=opts.envs, seed=opts.seed, **overrides)
+    action_dim = env.single_action_space.shape[0]
+    act = policy.act if policy is not None else lambda obs: np.zeros((obs.shape[0], action_dim), np.float32)
+    region = resolved["stable_region"]
+    control_hz = float(resolved["sim"]["control_hz"])
+    steps_per_cycle = env.episode_steps // opts.cycles
+    t0 = time.perf_counter()
+    try:
+        rollout = collect(env, act, opts.seed, steps_per_cycle, control_hz, opts.progress)
+    finally:
+        env.close()
+    wall = time.perf_counter() - t0
+
+    out = Path(opts.out)
+    out.mkdir(parents=True, exist_ok=True)
+    info = exorl.model_info(config)
+    summary = {
+        "config": config, "overrides": overrides, "controller": opts.controller,
+        "checkpoint": str(opts.checkpoint) if policy is not None else None,
+        "training_env_source": policy.training.source if policy is not None else None,
+        "seed": opts.seed, "randomization": opts.randomization,
+        "perturbation_scale": float(resolved["perturbation"]["scale"]),
+        "human": bool(resolved["human"]["enabled"]), "cycles": opts.cycles,
+        "steps_per_cycle": steps_per_cycle, "control_hz": control_hz, "stable_region": region,
+        **summarize(rollout, region, list(info["joint_names"])),
+        "rollout_wall_s": wall,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    files = [out / "summary.json"]
+    if opts.figures:
+        from exorl import plots
+        files += plots.write_all(rollout, summary, list(info["joint_names"]), out)
+    if opts.mcap:
+        from exorl import mcap_log
+        files.append(mcap_log.write_rollout(out / "rollout.mcap", rollout.env0, info,
+                                            region, meta={k: summary[k] for k in (
+                                                "config", "controller", "checkpoint", "seed", "randomization",
+                                                "perturbation_scale", "cycles")} | {"overrides": overrides}))
+    cop = summary["cop_in_region_fraction"]
+    print(f"{config} {opts.controller}: {opts.envs} episodes of {opts.cycles} cycles in {wall:.1f} s; "
+          f"fall rate {summary['fall_rate']:.3f}; CoP in S left {cop['left']:.3f} right {cop['right']:.3f} "
+          f"both {cop['both']:.3f}; mean reward {summary['reward_mean']:.3f}")
+    for f in files:
+        print(f"  wrote {f}")
+    return 0
+
+
+__all__ = ["EvaluateOptions", "EvaluationError", "Rollout", "collect", "summarize", "run"]

@@ -1,0 +1,179 @@
+"""`exorl evaluate` end to end on a checkpoint trained here, its baseline controller and its errors."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import exorl
+from exorl import cli, mcap_log, plots
+from exorl.evaluate import in_region
+from exorl.ppo import OnPolicyRunner, PPOConfig, save_checkpoint
+from exorl.ppo.models import ActorCritic
+from exorl.ppo.normalizer import ObsNormalizer
+
+#: Env of the tiny training: residual actions limited to ±0.02 rad, so that even a barely trained
+#: policy tracks the reference and the episode runs its whole cycle.
+TRAIN_ENV = {"action_mode": "residual", "episode_cycles": 1, "action.residual_range": 0.02}
+
+SUMMARY_KEYS = (
+    "episodes", "seed", "config", "controller", "fall_rate", "cop_in_region_fraction", "reward_mean",
+    "reward_terms_mean", "reward_per_cycle", "reward_per_cycle_mean", "peak_abs_torque",
+    "rms_tracking_error", "peak_perturbation_force", "peak_strap_force", "cop_lateral_symmetry",
+    "cop_loaded_fraction", "episode_length_steps", "stable_region",
+)
+
+
+def write_run_config(folder: Path, config: str, overrides: dict) -> None:
+    """The run folder's config.toml as `exorl train` writes it: [run], [ppo.env], [env.*]."""
+    env = exorl.make_vec(config, num_envs=1, seed=0, **overrides)
+    resolved = re.sub(r"^\[(.+)\]$", r"[env.\1]", env.config_toml, flags=re.M)
+    env.close()
+    ppo_env = "\n".join(f"{json.dumps(k)} = {json.dumps(v)}" for k, v in overrides.items())
+    (folder / "config.toml").write_text(f'[run]\nconfig = "{config}"\n\n[ppo.env]\n{ppo_env}\n\n{resolved}')
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A real (very short) PPO training with the runner on case1: 1,024 samples, ~3 s."""
+    out = tmp_path_factory.mktemp("run")
+    env = exorl.make_vec("case1", num_envs=4, seed=0, **TRAIN_ENV)
+    cfg = PPOConfig(num_envs=4, total_steps=1024, rollout_size=256, minibatch_size=64, num_epochs=2,
+                    actor_hidden=(64, 64), critic_hidden=(64, 64), learning_rate=1e-3, lr_schedule="constant")
+    result = OnPolicyRunner(env, cfg, out, progress=False).learn()
+    env.close()
+    write_run_config(out, "case1", TRAIN_ENV)
+    return Path(result["checkpoint"])
+
+
+@pytest.fixture(scope="module")
+def evaluated(checkpoint: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("eval")
+    rc = cli.main(["evaluate", "--checkpoint", str(checkpoint), "--envs", "3", "--cycles", "1",
+                   "--randomization", "none", "--out", str(out), "--no-progress"])
+    assert rc == 0
+    return out
+
+
+def _numbers(x, path="summary"):
+    if isinstance(x, dict):
+        for k, v in x.items():
+            yield from _numbers(v, f"{path}.{k}")
+    elif isinstance(x, list):
+        for i, v in enumerate(x):
+            yield from _numbers(v, f"{path}[{i}]")
+    elif isinstance(x, (int, float)) and not isinstance(x, bool):
+        yield path, x
+
+
+def test_summary_has_every_key_with_finite_values(evaluated: Path) -> None:
+    s = json.loads((evaluated / "summary.json").read_text())
+    assert set(SUMMARY_KEYS) <= set(s)
+    bad = [p for p, v in _numbers(s) if not math.isfinite(v)]
+    assert not bad, bad
+    joints = exorl.model_info("case1")["joint_names"]
+    assert s["episodes"] == 3 and s["controller"] == "policy" and s["config"] == "case1"
+    assert 0.0 <= s["fall_rate"] <= 1.0
+    assert set(s["cop_in_region_fraction"]) == {"left", "right", "both"}
+    assert set(s["reward_terms_mean"]) == set(exorl.REWARD_TERMS)
+    assert np.array(s["reward_per_cycle"]).shape == (3, 1)
+    for part in ("first_cycle", "overall"):
+        assert set(s["peak_abs_torque"][part]["max"]) == set(joints)
+    assert set(s["rms_tracking_error"]) == set(joints)
+    assert set(s["peak_perturbation_force"]) == set(s["peak_strap_force"]) == set(mcap_log.FORCE_BODIES)
+    # The interface of the training env (from the run folder) is applied: residual, ±0.02 rad.
+    assert s["overrides"]["action.mode"] == "residual"
+    assert s["overrides"]["action.residual_range"] == pytest.approx(0.02)
+
+
+def test_figures_exist_and_are_not_trivial(evaluated: Path) -> None:
+    import matplotlib.image as mpimg
+
+    for name in plots.FIGURES:
+        path = evaluated / name
+        assert path.is_file(), name
+        assert path.stat().st_size > 10_000, name
+        img = mpimg.imread(path)[..., :3].reshape(-1, 3)
+        assert len(np.unique(img, axis=0)) > 20, f"{name} is (nearly) a single colour"
+
+
+def test_mcap_reads_back_with_topics_schemas_and_counts(evaluated: Path) -> None:
+    from mcap.reader import make_reader
+
+    steps = json.loads((evaluated / "summary.json").read_text())["episode_length_steps"][0]
+    assert steps > 0
+    with open(evaluated / "rollout.mcap", "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        channels = {c.topic: c for c in summary.channels.values()}
+        assert set(channels) == set(mcap_log.TOPICS)
+        counts = summary.statistics.channel_message_counts
+        for topic, ch in channels.items():
+            schema = summary.schemas[ch.schema_id]
+            assert schema.name == mcap_log.TOPICS[topic] and schema.encoding == "jsonschema"
+            assert json.loads(schema.data)["title"] == schema.name
+            assert ch.message_encoding == "json"
+            assert counts[ch.id] == (1 if topic in mcap_log.ONCE else steps), topic
+        first = {}
+        for _, ch, msg in reader.iter_messages():
+            first.setdefault(ch.topic, json.loads(msg.data))
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+    info = exorl.model_info("case1")
+    assert set(first["/joint_states"]["torque"]) == set(info["joint_names"])
+    assert [t["child_frame_id"] for t in first["/tf"]["transforms"]] == info["link_names"]
+    model = {e["id"]: e for e in first["/scene/model"]["entities"]}
+    assert {f"link/{n}" for n in info["link_names"]} <= set(model)
+    assert model["link/thigh_l"]["cylinders"] and model["link/pelvis"]["cubes"] and model["link/foot_l"]["spheres"]
+    forces = {e["id"]: e for e in first["/scene/forces"]["entities"]}
+    assert len(forces["sensor_forces"]["arrows"]) > 0
+    assert json.loads(meta["exorl.evaluation"]["controller"]) == "policy"
+
+
+def test_pd_reference_needs_no_checkpoint(tmp_path: Path) -> None:
+    rc = cli.main(["evaluate", "--controller", "pd-reference", "--config", "case2", "--envs", "2",
+                   "--cycles", "1", "--perturbation-scale", "1.75", "--out", str(tmp_path),
+                   "--no-progress", "--no-mcap", "--no-figures"])
+    assert rc == 0
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["controller"] == "pd-reference" and s["checkpoint"] is None
+    assert s["perturbation_scale"] == 1.75 and s["overrides"]["action_mode"] == "residual"
+    assert s["peak_perturbation_force"]["hip"] > 0
+
+
+def _error(capsys: pytest.CaptureFixture, argv: list[str]) -> str:
+    assert cli.main(argv) == 2
+    return capsys.readouterr().err
+
+
+def test_missing_checkpoint_fails_cleanly(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    err = _error(capsys, ["evaluate", "--checkpoint", str(tmp_path / "model_000001.pt"), "--out", str(tmp_path)])
+    assert "no checkpoint" in err and "Traceback" not in err
+    err = _error(capsys, ["evaluate", "--out", str(tmp_path)])
+    assert "--checkpoint is required" in err
+
+
+def test_other_observation_size_fails_with_both_sizes(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    cfg = PPOConfig(num_envs=1, rollout_size=8, minibatch_size=8, actor_hidden=(8,), critic_hidden=(8,))
+    path = save_checkpoint(tmp_path / "model_000001.pt", {
+        "model": ActorCritic(100, 8, (8,), (8,)).state_dict(), "obs_normalizer": ObsNormalizer(100).state_dict(),
+        "config": cfg.to_dict(), "obs_dim": 100, "action_dim": 8})
+    err = _error(capsys, ["evaluate", "--checkpoint", str(path), "--out", str(tmp_path)])
+    assert "100 observations" in err and "150 observations" in err
+
+
+def test_other_env_config_fails_naming_the_key(checkpoint: Path, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    err = _error(capsys, ["evaluate", "--checkpoint", str(checkpoint), "--config", "case3", "--envs", "1",
+                          "--out", str(tmp_path)])
+    assert "human.enabled" in err and "trained with False" in err
+
+
+def test_in_region_counts_an_unloaded_foot_as_outside() -> None:
+    region = {"lateral": 0.07, "forward": 0.11}
+    cop = np.array([[[0.034, -0.054], [0.036, 0.0]], [[0.0, 0.0], [0.0, 0.056]]])
+    loaded = np.array([[True, True], [False, True]])
+    assert in_region(cop, loaded, region).tolist() == [[True, False], [False, False]]
