@@ -98,8 +98,9 @@ def test_figures_exist_and_are_not_trivial(evaluated: Path) -> None:
         path = evaluated / name
         assert path.is_file(), name
         assert path.stat().st_size > 10_000, name
-        img = mpimg.imread(path)[..., :3].reshape(-1, 3)
-        assert len(np.unique(img, axis=0)) > 20, f"{name} is (nearly) a single colour"
+        rgb = (mpimg.imread(path)[..., :3] * 255).astype(np.uint32)
+        colours = np.unique(rgb[..., 0] << 16 | rgb[..., 1] << 8 | rgb[..., 2])
+        assert len(colours) > 20, f"{name} is (nearly) a single colour"
 
 
 def test_mcap_reads_back_with_topics_schemas_and_counts(evaluated: Path) -> None:

@@ -20,7 +20,6 @@ Controllers: ``policy`` (the checkpoint's mean action, clipped to the action bou
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from dataclasses import dataclass, field
@@ -85,6 +84,24 @@ class Rollout:
     env0: dict[str, np.ndarray]
     steps_per_cycle: int
     control_hz: float
+    episode_steps: int
+    """Control steps of a whole episode (``T`` is shorter when every env fell before its end)."""
+
+    @property
+    def cycles(self) -> int:
+        """Cycles of a whole episode."""
+        return self.episode_steps // self.steps_per_cycle
+
+    def reward_filled(self) -> np.ndarray:
+        """(episode_steps, N) reward, 0 after an env's fall and after the last step taken."""
+        filled = np.where(self.alive, self.reward, 0.0)
+        return np.pad(filled, ((0, self.episode_steps - len(filled)), (0, 0)))
+
+    def reward_per_cycle(self) -> np.ndarray:
+        """(N, cycles) mean reward per step of each cycle, a fallen env's later steps counting 0."""
+        n = self.alive.shape[1]
+        return self.reward_filled()[: self.cycles * self.steps_per_cycle].reshape(
+            self.cycles, self.steps_per_cycle, n).mean(1).T
 
     RECORDED = ("reward_terms", "cop", "cop_loaded", "joint_pos", "ref_pos", "torque",
                 "perturbation_forces", "strap_forces")
@@ -132,7 +149,7 @@ def collect(env: exorl.SquatVecEnv, act: Callable[[np.ndarray], np.ndarray], see
     bar.close()
     arrays = {k: np.stack(v) for k, v in rec.items()}
     return Rollout(**arrays, fell=fell, length=length, env0={k: np.stack(v) for k, v in env0.items()},
-                   steps_per_cycle=steps_per_cycle, control_hz=control_hz)
+                   steps_per_cycle=steps_per_cycle, control_hz=control_hz, episode_steps=steps)
 
 
 def in_region(cop: np.ndarray, loaded: np.ndarray, region: dict[str, float]) -> np.ndarray:
@@ -148,13 +165,10 @@ def summarize(r: Rollout, region: dict[str, float], joints: list[str]) -> dict[s
     """The statistics of ``summary.json`` (see the module docstring for their conventions)."""
     alive = r.alive
     m = alive[..., None]
-    T, N = alive.shape
-    cycles = math.ceil(T / r.steps_per_cycle)
+    N = alive.shape[1]
     inside = in_region(r.cop, r.cop_loaded, region) & alive[..., None]
     lived = alive.sum()
-    filled = np.where(alive, r.reward, 0.0)
-    pad = cycles * r.steps_per_cycle - T
-    per_cycle = np.pad(filled, ((0, pad), (0, 0))).reshape(cycles, r.steps_per_cycle, N).mean(1).T
+    per_cycle = r.reward_per_cycle()
 
     abs_tau = np.where(m, np.abs(r.torque), 0.0)
     first = abs_tau[: r.steps_per_cycle]

@@ -167,28 +167,28 @@ def strap_forces(r: "Rollout", path: Path) -> Path:
 
 def reward_statistics(r: "Rollout", path: Path) -> Path:
     """Reward mean ± std over time across all envs, and each env's average reward per cycle."""
-    T, N = r.alive.shape
-    filled = np.where(r.alive, r.reward, 0.0)
+    N = r.alive.shape[1]
+    filled = r.reward_filled()
+    T = len(filled)
     t = _time(T, r.control_hz)
     mean, std = filled.mean(1), filled.std(1)
-    cycles = int(np.ceil(T / r.steps_per_cycle))
-    per_cycle = np.pad(filled, ((0, cycles * r.steps_per_cycle - T), (0, 0))).reshape(
-        cycles, r.steps_per_cycle, N).mean(1)
+    cycles = r.cycles
+    per_cycle = r.reward_per_cycle().T
     fig, axes = plt.subplots(2, 1, figsize=(13, 7.5))
     ax = axes[0]
     ax.fill_between(t, mean - std, mean + std, alpha=0.3, label="± std")
     ax.plot(t, mean, label="mean")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("reward")
-    ax.set_title(f"Reward over time across {N} environments ({int(r.fell.sum())} fell)")
+    ax.set_title(f"Reward over time across {N} environments ({int(r.fell.sum())} fell; "
+                 "a fallen environment counts 0)")
     _cycle_lines(ax, T, r)
     ax.legend()
     ax.grid(alpha=0.3)
     ax = axes[1]
     idx = np.arange(N)
-    width = 0.8 / cycles
     for c in range(cycles):
-        ax.bar(idx + (c - (cycles - 1) / 2) * width, per_cycle[c], width=width, label=f"cycle {c + 1}")
+        ax.plot(idx, per_cycle[c], "osD^v"[c % 5], ms=4 if N > 40 else 6, alpha=0.8, label=f"cycle {c + 1}")
     ax.set_xlabel("environment")
     ax.set_ylabel("average reward per step")
     ax.set_title("Average reward of each cycle per environment")
