@@ -9,44 +9,28 @@
     thigh 0.100 M, CoM 0.433 L below the hip, radius of gyration 0.323 L;
     shank 0.0465 M, CoM 0.433 L below the knee, radius of gyration 0.302 L;
     foot 0.0145 M, radius of gyration 0.475 of the 0.26 m foot length.
-  The upper body is one rigid HAT link (its joints welded). Hips have 3 DoF (flexion, adduction,
-  rotation) as three revolutes through two 10 g links; knees 1 DoF; ankles dorsi/plantar and
-  inversion/eversion on the exoskeleton's axes. Frames coincide with the exoskeleton's at rest:
+  The upper body is one rigid HAT link (its joints welded). Hips are spherical joints (3 DoF;
+  the axis given is the flexion axis, along which the hip starts at the exoskeleton's hip angle);
+  knees 1 DoF; ankles dorsi/plantar and inversion/eversion on the exoskeleton's axes through a
+  10 g link. Frames coincide with the exoskeleton's at rest:
   the human pelvis frame is the exoskeleton pelvis frame, hips at y = +-0.10 m.
   Passive joint stiffness and damping (standing for passive muscle forces) are in presets.toml.
 -->
 <robot name="exorl_human">
   <link name="human_pelvis">
-    <inertial><origin xyz="0 0 0.31"/><mass value="41.298"/>
+    <inertial><origin xyz="0 0 0.31"/><mass value="41.338"/>
       <inertia ixx="2.44" ixy="0" ixz="0" iyy="2.44" iyz="0" izz="0.45"/></inertial>
     <visual><origin xyz="0 0 0.31"/><geometry><box size="0.20 0.32 0.62"/></geometry></visual>
   </link>
 
-  <link name="human_hip_flex_l">
-    <inertial><mass value="0.01"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial>
-  </link>
-  <joint name="human_hip_flex_l" type="revolute">
-    <parent link="human_pelvis"/><child link="human_hip_flex_l"/>
-    <origin xyz="0 0.1 0"/><axis xyz="0 -1 0"/>
-    <limit lower="-0.6" upper="2.2" effort="0" velocity="20"/>
-  </joint>
-  <link name="human_hip_add_l">
-    <inertial><mass value="0.01"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial>
-  </link>
-  <joint name="human_hip_add_l" type="revolute">
-    <parent link="human_hip_flex_l"/><child link="human_hip_add_l"/>
-    <origin xyz="0 0 0"/><axis xyz="-1 0 0"/>
-    <limit lower="-0.5" upper="0.5" effort="0" velocity="20"/>
-  </joint>
   <link name="human_thigh_l">
     <inertial><origin xyz="0 0 -0.182"/><mass value="6.1"/>
       <inertia ixx="0.1124" ixy="0" ixz="0" iyy="0.1124" iyz="0" izz="0.025"/></inertial>
     <visual><origin xyz="0 0 -0.21"/><geometry><cylinder radius="0.07" length="0.40"/></geometry></visual>
   </link>
-  <joint name="human_hip_rot_l" type="revolute">
-    <parent link="human_hip_add_l"/><child link="human_thigh_l"/>
-    <origin xyz="0 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="-0.6" upper="0.6" effort="0" velocity="20"/>
+  <joint name="human_hip_l" type="spherical">
+    <parent link="human_pelvis"/><child link="human_thigh_l"/>
+    <origin xyz="0 0.10 0"/><axis xyz="0 -1 0"/>
   </joint>
   <link name="human_shank_l">
     <inertial><origin xyz="0 0 -0.182"/><mass value="2.8365"/>
@@ -77,31 +61,14 @@
     <limit lower="-0.5" upper="0.5" effort="0" velocity="20"/>
   </joint>
 
-  <link name="human_hip_flex_r">
-    <inertial><mass value="0.01"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial>
-  </link>
-  <joint name="human_hip_flex_r" type="revolute">
-    <parent link="human_pelvis"/><child link="human_hip_flex_r"/>
-    <origin xyz="0 -0.1 0"/><axis xyz="0 -1 0"/>
-    <limit lower="-0.6" upper="2.2" effort="0" velocity="20"/>
-  </joint>
-  <link name="human_hip_add_r">
-    <inertial><mass value="0.01"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial>
-  </link>
-  <joint name="human_hip_add_r" type="revolute">
-    <parent link="human_hip_flex_r"/><child link="human_hip_add_r"/>
-    <origin xyz="0 0 0"/><axis xyz="1 0 0"/>
-    <limit lower="-0.5" upper="0.5" effort="0" velocity="20"/>
-  </joint>
   <link name="human_thigh_r">
     <inertial><origin xyz="0 0 -0.182"/><mass value="6.1"/>
       <inertia ixx="0.1124" ixy="0" ixz="0" iyy="0.1124" iyz="0" izz="0.025"/></inertial>
     <visual><origin xyz="0 0 -0.21"/><geometry><cylinder radius="0.07" length="0.40"/></geometry></visual>
   </link>
-  <joint name="human_hip_rot_r" type="revolute">
-    <parent link="human_hip_add_r"/><child link="human_thigh_r"/>
-    <origin xyz="0 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="-0.6" upper="0.6" effort="0" velocity="20"/>
+  <joint name="human_hip_r" type="spherical">
+    <parent link="human_pelvis"/><child link="human_thigh_r"/>
+    <origin xyz="0 -0.10 0"/><axis xyz="0 -1 0"/>
   </joint>
   <link name="human_shank_r">
     <inertial><origin xyz="0 0 -0.182"/><mass value="2.8365"/>

@@ -206,6 +206,10 @@ pub struct HumanConfig {
     pub femur_strap: f64,
     /// Shank strap centre below the knee, m.
     pub tibia_strap: f64,
+    /// Stiffness of each of the four springs clamping a human foot to its exoskeleton foot, N/m.
+    pub k_weld: f64,
+    /// Their damping, N·s/m.
+    pub c_weld: f64,
     /// Passive stiffness per hip DoF, N·m/rad.
     pub hip_stiffness: f64,
     /// Passive knee stiffness, N·m/rad.
@@ -300,6 +304,7 @@ fn set_path(root: &mut toml::Table, path: &str, value: toml::Value) -> Result<()
     let slot = table.get_mut(last).expect("checked above");
     let value = match (&*slot, value) {
         (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+        (toml::Value::Integer(_), toml::Value::Float(x)) if x.fract() == 0.0 && x.abs() < 9.0e15 => toml::Value::Integer(x as i64),
         (old, new) if old.type_str() != new.type_str() => {
             return Err(ExoError::Config(format!("config key `{full}` must be a {}, got a {}", old.type_str(), new.type_str())))
         }
@@ -414,6 +419,8 @@ mod tests {
         assert!(e.contains("perturbaton_scale"), "{e}");
         let e = EnvConfig::resolve("case1", r#"{"randomization": "sometimes"}"#).unwrap_err().to_string();
         assert!(e.contains("sometimes"), "{e}");
+        assert_eq!(EnvConfig::resolve("case1", r#"{"episode_cycles": 2.0}"#).unwrap().episode.cycles, 2);
+        assert!(EnvConfig::resolve("case1", r#"{"episode_cycles": 2.5}"#).is_err());
         let e = EnvConfig::resolve("case1", r#"{"rsi": 3}"#).unwrap_err().to_string();
         assert!(e.contains("episode.rsi"), "{e}");
         assert!(EnvConfig::resolve("case9", "").unwrap_err().to_string().contains("case1"));

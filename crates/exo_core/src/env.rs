@@ -36,6 +36,28 @@ pub const OBS_DIM: usize = 3 * 11 + 3 * 11 + 3 * 4 + 3 * NUM_JOINTS + 6 * NUM_JO
 /// Frames kept for delayed observations (latency up to 4 control steps).
 const RING: usize = 8;
 
+/// Why an episode ended in a fall: 0 none, 1 NaN/inf state, 2 pelvis height off the reference,
+/// 3 pelvis tilted off the reference, 4 a foot lifted, 5 a foot slid, 6 another body touched the ground.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(u8)]
+pub enum FallReason {
+    /// No fall.
+    #[default]
+    None = 0,
+    /// The state became NaN or infinite.
+    NonFinite = 1,
+    /// The pelvis height left the band around the reference.
+    Height = 2,
+    /// The pelvis orientation left the cone around the reference.
+    Tilt = 3,
+    /// A foot rose off the ground.
+    FootLift = 4,
+    /// A foot slid on the ground.
+    FootSlide = 5,
+    /// A body other than the feet touched the ground.
+    BodyContact = 6,
+}
+
 /// Everything one control step reports besides the observation.
 #[derive(Clone, Debug, Default)]
 pub struct StepInfo {
@@ -73,6 +95,8 @@ pub struct StepInfo {
     pub strap_forces: [[f64; 3]; 5],
     /// Whether the episode ended in a fall.
     pub fell: bool,
+    /// Why it ended in a fall.
+    pub fall_reason: FallReason,
     /// Time since the episode start, s.
     pub time: f64,
 }
@@ -98,6 +122,7 @@ pub fn info_fields(links: usize) -> Vec<(&'static str, Vec<usize>, bool)> {
         f("perturbation_forces", &[NUM_PERTURBED, 3]),
         f("strap_forces", &[5, 3]),
         ("fell", vec![], true),
+        f("fall_reason", &[]),
         f("time", &[]),
         f("friction", &[]),
         f("latency", &[]),
@@ -242,7 +267,7 @@ impl ExoEnv {
         let frame = self.sense();
         self.frames = [frame; RING];
         self.info = StepInfo::default();
-        self.fill_info(false);
+        self.fill_info(FallReason::None);
         Ok(())
     }
 
@@ -355,34 +380,46 @@ impl ExoEnv {
         }
         self.step += 1;
 
-        let (terminated, fell) = self.check_fall();
-        self.fill_info(fell);
+        let reason = self.check_fall();
+        let terminated = reason != FallReason::None;
+        self.fill_info(reason);
         let r = if terminated { 0.0 } else { reward::total(&self.cfg.reward, &self.info.reward_terms) };
         let truncated = !terminated && self.step >= self.episode_steps();
         Ok((r, terminated, truncated))
     }
 
-    fn check_fall(&self) -> (bool, bool) {
+    /// Why the episode ended in a fall, if it did (see [`FallReason`]).
+    fn check_fall(&self) -> FallReason {
         let pelvis = self.world.link_pose(0);
         let q = self.world.joint_positions();
         let v = self.world.joint_velocities();
-        let finite = pelvis.translation.vector.iter().all(|x| x.is_finite()) && q.iter().chain(&v).all(|x| x.is_finite());
-        if !finite {
-            return (true, true);
+        if !(pelvis.translation.vector.iter().all(|x| x.is_finite()) && q.iter().chain(&v).all(|x| x.is_finite())) {
+            return FallReason::NonFinite;
         }
         let r = self.table.at(self.phase0 + self.step);
         let e = &self.cfg.episode;
-        let height = (pelvis.translation.z - r.root.translation.z).abs() > e.max_height_error;
-        let tilt = pelvis.rotation.angle_to(&r.root.rotation).to_degrees() > e.max_tilt_deg;
-        let feet = self.model.feet.iter().zip(&self.foot_start).any(|(&f, start)| {
+        if (pelvis.translation.z - r.root.translation.z).abs() > e.max_height_error {
+            return FallReason::Height;
+        }
+        if pelvis.rotation.angle_to(&r.root.rotation).to_degrees() > e.max_tilt_deg {
+            return FallReason::Tilt;
+        }
+        for (&f, start) in self.model.feet.iter().zip(&self.foot_start) {
             let p = self.sole_centre(f);
-            p.z - start.z > e.foot_lift || (p.xy() - start.xy()).norm() > e.foot_slide
-        });
-        let fell = height || tilt || feet || self.world.body_touches_ground();
-        (fell, fell)
+            if p.z - start.z > e.foot_lift {
+                return FallReason::FootLift;
+            }
+            if (p.xy() - start.xy()).norm() > e.foot_slide {
+                return FallReason::FootSlide;
+            }
+        }
+        if self.world.body_touches_ground() {
+            return FallReason::BodyContact;
+        }
+        FallReason::None
     }
 
-    fn fill_info(&mut self, fell: bool) {
+    fn fill_info(&mut self, reason: FallReason) {
         let w = &self.world;
         let r = self.table.at(self.phase0 + self.step);
         let pelvis = w.link_pose(0);
@@ -428,7 +465,8 @@ impl ExoEnv {
         info.ref_pos = r.q;
         info.perturbation_forces = self.perturbation.forces.map(|f| [f.x, f.y, f.z]);
         info.strap_forces = w.strap_forces().map(|f| [f.x, f.y, f.z]);
-        info.fell = fell;
+        info.fell = reason != FallReason::None;
+        info.fall_reason = reason;
         info.time = self.step as f64 / self.cfg.sim.control_hz;
     }
 
@@ -457,6 +495,7 @@ impl ExoEnv {
             "perturbation_forces" => info.perturbation_forces.iter().flatten().for_each(|v| put(*v)),
             "strap_forces" => info.strap_forces.iter().flatten().for_each(|v| put(*v)),
             "fell" => put(info.fell as u8 as f64),
+            "fall_reason" => put(info.fall_reason as u8 as f64),
             "time" => put(info.time),
             "friction" => put(sample.friction * self.cfg.sim.friction),
             "latency" => put(sample.latency),

@@ -35,8 +35,8 @@ impl HumanModel {
             }
         }
         for (joint, _) in HUMAN_FOLLOWS {
-            if !m.joints.iter().any(|j| j.name == joint && j.kind == JointKind::Revolute) {
-                return Err(ExoError::UrdfModel { path: source.clone(), reason: format!("required revolute joint `{joint}` is missing") });
+            if !m.joints.iter().any(|j| j.name == joint && j.kind != JointKind::Fixed) {
+                return Err(ExoError::UrdfModel { path: source.clone(), reason: format!("required joint `{joint}` is missing or fixed") });
             }
         }
         Ok(m)

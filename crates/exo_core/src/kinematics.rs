@@ -21,7 +21,7 @@ pub fn link_poses(model: &Model, root: &Isometry3<f64>, q: &[f64; NUM_JOINTS]) -
     for (ji, j) in model.joints.iter().enumerate() {
         let angle = match j.kind {
             JointKind::Revolute => model.actuated.iter().position(|&a| a == ji).map_or(0.0, |k| q[k]),
-            JointKind::Fixed => 0.0,
+            JointKind::Fixed | JointKind::Spherical => 0.0,
         };
         let axis = Unit::new_normalize(Vector3::new(j.axis[0], j.axis[1], j.axis[2]));
         poses[j.child] = poses[j.parent] * origin_iso(&j.origin) * UnitQuaternion::from_axis_angle(&axis, angle);

@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 
 pub mod control;
+mod coupling;
 pub mod batch;
 pub mod config;
 pub mod cop;

@@ -73,6 +73,19 @@ pub enum JointKind {
     Revolute,
     /// Rigid attachment.
     Fixed,
+    /// Three rotational DoFs about the joint frame's axes (the human's hips).
+    Spherical,
+}
+
+impl JointKind {
+    /// Degrees of freedom of the joint.
+    pub fn dof(self) -> usize {
+        match self {
+            JointKind::Revolute => 1,
+            JointKind::Fixed => 0,
+            JointKind::Spherical => 3,
+        }
+    }
 }
 
 /// One joint between two links.
@@ -163,9 +176,9 @@ impl Model {
         self.links.iter().map(|l| l.mass).sum()
     }
 
-    /// Degrees of freedom: 6 for the floating root plus one per revolute joint.
+    /// Degrees of freedom: 6 for the floating root plus those of the joints.
     pub fn dof(&self) -> usize {
-        6 + self.joints.iter().filter(|j| j.kind == JointKind::Revolute).count()
+        6 + self.joints.iter().map(|j| j.kind.dof()).sum::<usize>()
     }
 
     /// Lower and upper position limits of the actuated joints, in [`JOINTS`] order, rad.
@@ -296,7 +309,8 @@ pub(crate) fn parse_tree(xml: &str, source: &Path, root_name: &str) -> Result<Tr
             let kind = match j.joint_type {
                 urdf_rs::JointType::Revolute => JointKind::Revolute,
                 urdf_rs::JointType::Fixed => JointKind::Fixed,
-                ref t => return Err(err(format!("joint `{}`: type {t:?} is not supported (revolute or fixed)", j.name))),
+                urdf_rs::JointType::Spherical => JointKind::Spherical,
+                ref t => return Err(err(format!("joint `{}`: type {t:?} is not supported (revolute, spherical or fixed)", j.name))),
             };
             let a = *j.axis.xyz;
             let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();

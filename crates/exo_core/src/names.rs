@@ -37,13 +37,13 @@ pub const HUMAN_THIGHS: [&str; NUM_FEET] = ["human_thigh_l", "human_thigh_r"];
 pub const HUMAN_SHANKS: [&str; NUM_FEET] = ["human_shank_l", "human_shank_r"];
 /// Human feet, welded to the exoskeleton's feet, left then right.
 pub const HUMAN_FEET: [&str; NUM_FEET] = ["human_foot_l", "human_foot_r"];
-/// Human joints that start at an exoskeleton joint's angle (the others start at zero).
+/// Human joints that start at an exoskeleton joint's angle (about the joint's axis; the others start at zero).
 pub const HUMAN_FOLLOWS: [(&str, &str); NUM_JOINTS] = [
-    ("human_hip_flex_l", "hip_l"),
+    ("human_hip_l", "hip_l"),
     ("human_knee_l", "knee_l"),
     ("human_ankle_dp_l", "ankle_dp_l"),
     ("human_ankle_ie_l", "ankle_ie_l"),
-    ("human_hip_flex_r", "hip_r"),
+    ("human_hip_r", "hip_r"),
     ("human_knee_r", "knee_r"),
     ("human_ankle_dp_r", "ankle_dp_r"),
     ("human_ankle_ie_r", "ankle_ie_r"),

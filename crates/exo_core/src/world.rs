@@ -4,12 +4,13 @@
 use crate::control::{PdGains, StablePd};
 use crate::cop::{cop, Cop};
 use crate::config::HumanConfig;
+use crate::coupling::HumanCoupling;
 use crate::error::{ExoError, Result};
-use crate::human::{spring_force, strap_anchors, HumanModel};
+use crate::human::HumanModel;
 use crate::kinematics::{link_poses, origin_iso};
 use crate::model::{JointKind, Model, Shape, Solid};
-use crate::names::{FEET, HUMAN_FEET, HUMAN_FOLLOWS, HUMAN_SHANKS, HUMAN_THIGHS, JOINTS, NUM_FEET, NUM_JOINTS, SENSORS_PER_FOOT, SHANKS, THIGHS};
-use rapier3d::na::{Isometry3, Point3, Vector3};
+use crate::names::{NUM_FEET, NUM_JOINTS, SENSORS_PER_FOOT};
+use rapier3d::na::{Isometry3, Vector3};
 use rapier3d::prelude::*;
 use std::sync::Arc;
 
@@ -97,32 +98,6 @@ struct Actuator {
     limit: f64,
 }
 
-/// Four strap springs between an exoskeleton link and a human link.
-#[derive(Clone, Copy, Debug)]
-struct Strap {
-    exo: RigidBodyHandle,
-    human: RigidBodyHandle,
-    /// Anchors in each link's frame (the frames coincide at rest).
-    anchors: [Vector3<f64>; 4],
-}
-
-/// The human's bodies and couplings inside a world.
-struct HumanCoupling {
-    bodies: Vec<RigidBodyHandle>,
-    masses: Vec<f64>,
-    /// femur l, femur r, tibia l, tibia r.
-    straps: [Strap; 4],
-    /// Multibody link and DoF of the pelvis prismatic joint.
-    pelvis_link: usize,
-    pelvis_dof: usize,
-    k_strap: f64,
-    c_strap: f64,
-    k_pelvis: f64,
-    c_pelvis: f64,
-    /// Last strap forces on the exoskeleton (pelvis, femur l/r, tibia l/r), world frame, N.
-    forces: [Vector3<f64>; 5],
-}
-
 /// One simulated exoskeleton on flat ground.
 pub struct ExoWorld {
     world: PhysicsWorld,
@@ -141,16 +116,16 @@ pub struct ExoWorld {
     human: Option<HumanCoupling>,
 }
 
-fn vec3(v: &Vector3<f64>) -> Vector {
+pub(crate) fn vec3(v: &Vector3<f64>) -> Vector {
     Vector::new(v.x as Real, v.y as Real, v.z as Real)
 }
 
-fn pose(iso: &Isometry3<f64>) -> Pose {
+pub(crate) fn pose(iso: &Isometry3<f64>) -> Pose {
     let q = iso.rotation.quaternion();
     Pose::from_parts(vec3(&iso.translation.vector), Rotation::from_xyzw(q.i as Real, q.j as Real, q.k as Real, q.w as Real))
 }
 
-fn to_iso(p: &Pose) -> Isometry3<f64> {
+pub(crate) fn to_iso(p: &Pose) -> Isometry3<f64> {
     use rapier3d::na::{Quaternion, Translation3, UnitQuaternion};
     let r = p.rotation;
     Isometry3::from_parts(
@@ -184,12 +159,12 @@ fn friction_world(n: Vector, last_world: Vector, last: TangentImpulse<Real>, tot
     t1 * total.x + n.cross(t1) * total.y
 }
 
-fn na_vec(v: Vector) -> Vector3<f64> {
+pub(crate) fn na_vec(v: Vector) -> Vector3<f64> {
     Vector3::new(v.x as f64, v.y as f64, v.z as f64)
 }
 
 /// A revolute or fixed multibody joint from a URDF joint (the child's frame is the joint frame).
-fn urdf_joint(j: &crate::model::Joint) -> GenericJoint {
+pub(crate) fn urdf_joint(j: &crate::model::Joint) -> GenericJoint {
     let frame1 = pose(&origin_iso(&j.origin));
     match j.kind {
         JointKind::Revolute => {
@@ -203,11 +178,12 @@ fn urdf_joint(j: &crate::model::Joint) -> GenericJoint {
                 .build()
         }
         JointKind::Fixed => GenericJointBuilder::new(JointAxesMask::LOCKED_FIXED_AXES).local_frame1(frame1).contacts_enabled(false).build(),
+        JointKind::Spherical => GenericJointBuilder::new(JointAxesMask::LOCKED_SPHERICAL_AXES).local_frame1(frame1).contacts_enabled(false).build(),
     }
 }
 
 /// Mass properties of a link scaled by mass, inertia and CoM-offset factors.
-fn mass_props(link: &crate::model::Link, mass_k: f64, inertia_k: f64, com_k: f64) -> MassProperties {
+pub(crate) fn mass_props(link: &crate::model::Link, mass_k: f64, inertia_k: f64, com_k: f64) -> MassProperties {
     let k = inertia_k * mass_k;
     let i = &link.inertia;
     let inertia = Matrix::from_cols_array(&[
@@ -293,10 +269,6 @@ impl ExoWorld {
                 .ok_or_else(|| ExoError::UrdfModel { path: model.source.clone(), reason: format!("joint `{}` closes a loop", j.name) })?;
             multibody.get_or_insert(h);
         }
-        let human_bodies = match &params.human {
-            Some(h) => Some(Self::insert_human(&mut world, &model, &bodies, root, h)?),
-            None => None,
-        };
         let multibody = multibody.ok_or_else(|| ExoError::UrdfModel { path: model.source.clone(), reason: "no joints".into() })?;
 
         let mut actuators = [Actuator { link: 0, dof: 0, parent: ground_body, child: ground_body, axis: Vector::X, limit: 0.0 }; NUM_JOINTS];
@@ -320,61 +292,17 @@ impl ExoWorld {
                     limit: j.effort * params.strength[k],
                 };
             }
-            let mut disp: Vec<Real> = vec![0.0; mb.ndofs()];
+            let mut disp = vec![0.0; mb.ndofs()];
             for (k, a) in actuators.iter().enumerate() {
                 disp[a.dof] = q[k] as Real;
-            }
-            if let (Some(hp), Some((hb, _))) = (&params.human, &human_bodies) {
-                for j in &hp.model.joints {
-                    let link = mb.links().position(|l| l.rigid_body_handle() == hb[j.child]).expect("human link in multibody");
-                    let dof = mb.link(link).expect("link").assembly_id();
-                    if j.kind != JointKind::Revolute {
-                        continue;
-                    }
-                    mb.link_mut(link).expect("link").joint.set_spring(3, HumanModel::stiffness(&hp.cfg, &j.name) as Real, 0.0);
-                    mb.damping_mut()[dof] = hp.cfg.joint_damping as Real;
-                    if let Some((_, exo)) = HUMAN_FOLLOWS.iter().find(|(h, _)| *h == j.name) {
-                        disp[dof] = q[JOINTS.iter().position(|n| n == exo).expect("exo joint")] as Real;
-                    }
-                }
-                let link = mb.links().position(|l| l.rigid_body_handle() == hb[0]).expect("human pelvis in multibody");
-                let dof = mb.link(link).expect("link").assembly_id();
-                mb.link_mut(link).expect("link").joint.set_spring(0, hp.cfg.k_pelvis as Real, 0.0);
-                mb.damping_mut()[dof] = hp.cfg.c_pelvis as Real;
             }
             mb.apply_displacements(&disp);
             mb.forward_kinematics(&world.bodies, true);
             mb.update_rigid_bodies(&mut world.bodies, true);
         }
-        let human = match (&params.human, human_bodies) {
-            (Some(hp), Some((hb, masses))) => {
-                let (mb, _) = world.multibody_joints.get(multibody).expect("multibody");
-                let pelvis_link = mb.links().position(|l| l.rigid_body_handle() == hb[0]).expect("human pelvis in multibody");
-                let pelvis_dof = mb.link(pelvis_link).expect("link").assembly_id();
-                let exo = |n: &str| bodies[model.link_index(n).expect("exo link")];
-                let hum = |n: &str| hb[hp.model.link_index(n).expect("human link")];
-                let femur = strap_anchors(hp.cfg.femur_strap, hp.cfg.strap_radius);
-                let tibia = strap_anchors(hp.cfg.tibia_strap, hp.cfg.strap_radius);
-                let straps = [
-                    Strap { exo: exo(THIGHS[0]), human: hum(HUMAN_THIGHS[0]), anchors: femur },
-                    Strap { exo: exo(THIGHS[1]), human: hum(HUMAN_THIGHS[1]), anchors: femur },
-                    Strap { exo: exo(SHANKS[0]), human: hum(HUMAN_SHANKS[0]), anchors: tibia },
-                    Strap { exo: exo(SHANKS[1]), human: hum(HUMAN_SHANKS[1]), anchors: tibia },
-                ];
-                Some(HumanCoupling {
-                    bodies: hb,
-                    masses,
-                    straps,
-                    pelvis_link,
-                    pelvis_dof,
-                    k_strap: hp.cfg.k_strap,
-                    c_strap: hp.cfg.c_strap,
-                    k_pelvis: hp.cfg.k_pelvis,
-                    c_pelvis: hp.cfg.c_pelvis,
-                    forces: [Vector3::zeros(); 5],
-                })
-            }
-            _ => None,
+        let human = match &params.human {
+            Some(hp) => Some(HumanCoupling::insert(&mut world, &model, &bodies, root, q, hp)?),
+            None => None,
         };
         Ok(Self {
             world,
@@ -392,74 +320,6 @@ impl ExoWorld {
             time: 0.0,
             human,
         })
-    }
-
-    /// Adds the human's bodies (at the pose of the exoskeleton's zero angles), its joints (the
-    /// pelvis on a vertical prismatic joint on the exoskeleton's pelvis) and the foot welds.
-    fn insert_human(world: &mut PhysicsWorld, model: &Model, exo: &[RigidBodyHandle], root: &Isometry3<f64>, hp: &HumanParams) -> Result<(Vec<RigidBodyHandle>, Vec<f64>)> {
-        let h = &hp.model;
-        let mut poses = vec![*root; h.links.len()];
-        for j in &h.joints {
-            poses[j.child] = poses[j.parent] * origin_iso(&j.origin);
-        }
-        let mut bodies = Vec::with_capacity(h.links.len());
-        let mut masses = Vec::with_capacity(h.links.len());
-        for (link, p) in h.links.iter().zip(&poses) {
-            let rb = RigidBodyBuilder::dynamic()
-                .pose(pose(p))
-                .additional_mass_properties(mass_props(link, hp.mass_scale, 1.0, 1.0))
-                .can_sleep(false)
-                .ccd_enabled(false);
-            bodies.push(world.insert_body(rb));
-            masses.push(link.mass * hp.mass_scale);
-        }
-        let vertical = Pose::from_rotation(GenericJoint::complete_ang_frame(Vector::Z));
-        let prismatic = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
-            .local_frame1(vertical)
-            .local_frame2(vertical)
-            .limits(JointAxis::LinX, [-0.15, 0.15])
-            .contacts_enabled(false)
-            .build();
-        let loop_err = |name: &str| ExoError::UrdfModel { path: h.source.clone(), reason: format!("joint `{name}` closes a loop") };
-        world.insert_multibody_joint(exo[0], bodies[0], prismatic).ok_or_else(|| loop_err("pelvis prismatic"))?;
-        for j in &h.joints {
-            world.insert_multibody_joint(bodies[j.parent], bodies[j.child], urdf_joint(j)).ok_or_else(|| loop_err(&j.name))?;
-        }
-        for (exo_foot, human_foot) in FEET.iter().zip(&HUMAN_FEET) {
-            let e = exo[model.link_index(exo_foot).expect("exo foot")];
-            let hf = bodies[h.link_index(human_foot).expect("human foot")];
-            world.insert_impulse_joint(e, hf, FixedJointBuilder::new().contacts_enabled(false).build());
-        }
-        Ok((bodies, masses))
-    }
-
-    /// Applies the strap spring forces for the coming step and records them.
-    fn apply_straps(&mut self) {
-        let Some(h) = &mut self.human else { return };
-        for (s, strap) in h.straps.iter().enumerate() {
-            let mut on_exo = Vector3::zeros();
-            let (pe, ph) = (to_iso(self.world.bodies[strap.exo].position()), to_iso(self.world.bodies[strap.human].position()));
-            for a in &strap.anchors {
-                let (xe, xh) = ((pe * Point3::from(*a)).coords, (ph * Point3::from(*a)).coords);
-                let ve = na_vec(self.world.bodies[strap.exo].velocity_at_point(vec3(&xe)));
-                let vh = na_vec(self.world.bodies[strap.human].velocity_at_point(vec3(&xh)));
-                let f = spring_force(h.k_strap, h.c_strap, &xh, &xe, &vh, &ve);
-                self.world.bodies[strap.human].add_force_at_point(vec3(&f), vec3(&xh), false);
-                self.world.bodies[strap.exo].add_force_at_point(vec3(&-f), vec3(&xe), false);
-                on_exo -= f;
-            }
-            h.forces[1 + s] = on_exo;
-        }
-    }
-
-    /// Records the pelvis spring's force on the exoskeleton after a step.
-    fn record_pelvis_spring(&mut self) {
-        let Some(h) = &mut self.human else { return };
-        let (mb, _) = self.world.multibody_joints.get(self.multibody).expect("multibody");
-        let x = mb.link(h.pelvis_link).expect("link").joint().coords()[0] as f64;
-        let v = mb.generalized_velocity()[h.pelvis_dof] as f64;
-        let axis = to_iso(self.world.bodies[self.bodies[0]].position()).rotation * Vector3::z();
-        h.forces[0] = axis * (h.k_pelvis * x + h.c_pelvis * v);
     }
 
     /// Forces the human exerts on the exoskeleton at its straps (pelvis, femur l/r, tibia l/r),
@@ -574,9 +434,10 @@ impl ExoWorld {
             child.add_torque(torque, false);
             self.world.bodies[a.parent].add_torque(-torque, false);
         }
-        self.apply_straps();
+        if let Some(h) = &mut self.human {
+            h.apply(&mut self.world.bodies);
+        }
         self.world.step();
-        self.record_pelvis_spring();
         let human = self.human.as_ref().map_or(&[][..], |h| h.bodies.as_slice());
         for h in self.bodies.iter().chain(human) {
             let rb = &mut self.world.bodies[*h];

@@ -1,0 +1,175 @@
+//! The human inside a world (Case 3): its own multibody, held to the exoskeleton by a vertical
+//! prismatic joint with the pelvis spring, strap springs on thighs and shanks, and welded feet.
+//!
+//! The human is a second multibody rather than a branch of the exoskeleton's: its feet are
+//! welded to the exoskeleton's feet, which closes kinematic loops that a reduced-coordinate tree
+//! cannot hold, and two small multibodies cost much less per step than one large one. The
+//! prismatic joint is a Rapier impulse joint; the feet are welded by a stiff spring-damper clamp
+//! (an impulse-joint weld between the two multibodies let the loaded feet creep forward); all
+//! springs are explicit forces, within explicit stability (dt·sqrt(k/m) < 0.5 for the clamp).
+
+use crate::error::{ExoError, Result};
+use crate::human::{spring_force, strap_anchors, HumanModel};
+use crate::kinematics::origin_iso;
+use crate::model::{JointKind, Model};
+use crate::names::{FEET, HUMAN_FEET, HUMAN_FOLLOWS, HUMAN_SHANKS, HUMAN_THIGHS, JOINTS, NUM_JOINTS, SHANKS, THIGHS};
+use crate::world::{mass_props, na_vec, pose, to_iso, urdf_joint, vec3, HumanParams};
+use rapier3d::na::{Isometry3, Point3, Vector3};
+use rapier3d::prelude::*;
+
+/// Anchors of the foot clamp in the foot frame: the corners of a 16 x 8 cm rectangle at the sole
+/// and one 5 cm above its centre, so that the clamp also resists rotation about every axis.
+fn foot_clamp_anchors() -> [Vector3<f64>; 4] {
+    [Vector3::new(0.095, 0.04, -0.03), Vector3::new(0.095, -0.04, -0.03), Vector3::new(-0.065, 0.0, -0.03), Vector3::new(0.015, 0.0, 0.02)]
+}
+
+/// Four strap springs between an exoskeleton link and a human link.
+#[derive(Clone, Copy, Debug)]
+struct Strap {
+    exo: RigidBodyHandle,
+    human: RigidBodyHandle,
+    /// Anchors in each link's frame (the frames coincide at rest).
+    anchors: [Vector3<f64>; 4],
+}
+
+/// The human's bodies and couplings inside a world.
+pub(crate) struct HumanCoupling {
+    /// Human bodies in [`HumanModel::links`] order.
+    pub bodies: Vec<RigidBodyHandle>,
+    /// Their masses, kg.
+    pub masses: Vec<f64>,
+    exo_pelvis: RigidBodyHandle,
+    /// femur l, femur r, tibia l, tibia r.
+    straps: [Strap; 4],
+    /// The feet clamps, left and right.
+    welds: [Strap; 2],
+    k_weld: f64,
+    c_weld: f64,
+    k_strap: f64,
+    c_strap: f64,
+    k_pelvis: f64,
+    c_pelvis: f64,
+    /// Strap forces on the exoskeleton during the last step (pelvis, femur l/r, tibia l/r), N.
+    pub forces: [Vector3<f64>; 5],
+}
+
+impl HumanCoupling {
+    /// Adds the human to `world` in the pose of the exoskeleton (`root`, joint angles `q`).
+    pub fn insert(world: &mut PhysicsWorld, model: &Model, exo: &[RigidBodyHandle], root: &Isometry3<f64>, q: &[f64; NUM_JOINTS], hp: &HumanParams) -> Result<Self> {
+        let h = &hp.model;
+        let mut poses = vec![*root; h.links.len()];
+        for j in &h.joints {
+            poses[j.child] = poses[j.parent] * origin_iso(&j.origin);
+        }
+        let mut bodies = Vec::with_capacity(h.links.len());
+        let mut masses = Vec::with_capacity(h.links.len());
+        for (link, p) in h.links.iter().zip(&poses) {
+            let rb = RigidBodyBuilder::dynamic().pose(pose(p)).additional_mass_properties(mass_props(link, hp.mass_scale, 1.0, 1.0)).can_sleep(false);
+            bodies.push(world.insert_body(rb));
+            masses.push(link.mass * hp.mass_scale);
+        }
+        let loop_err = |name: &str| ExoError::UrdfModel { path: h.source.clone(), reason: format!("joint `{name}` closes a loop") };
+        let mut handle = None;
+        for j in &h.joints {
+            handle.get_or_insert(world.insert_multibody_joint(bodies[j.parent], bodies[j.child], urdf_joint(j)).ok_or_else(|| loop_err(&j.name))?);
+        }
+        let handle = handle.ok_or_else(|| loop_err("(none)"))?;
+        {
+            let (mb, _) = world.multibody_joints.get_mut_internal(handle).expect("human multibody");
+            mb.set_self_contacts_enabled(false);
+            mb.forward_kinematics(&world.bodies, true);
+            mb.damping_mut().fill(0.0);
+            let mut disp = vec![0.0; mb.ndofs()];
+            for j in h.joints.iter().filter(|j| j.kind != JointKind::Fixed) {
+                let link = mb.links().position(|l| l.rigid_body_handle() == bodies[j.child]).expect("human link");
+                let dof = mb.link(link).expect("link").assembly_id();
+                let k = HumanModel::stiffness(&hp.cfg, &j.name) as Real;
+                let follow = HUMAN_FOLLOWS.iter().find(|(n, _)| *n == j.name).map_or(0.0, |(_, e)| q[JOINTS.iter().position(|n| n == e).expect("exo joint")]);
+                // Revolute: one DoF (spatial axis 3); spherical: three (axes 3..6), about the joint frame's axes.
+                for a in 0..j.kind.dof() {
+                    mb.link_mut(link).expect("link").joint.set_spring(3 + a, k, 0.0);
+                    mb.damping_mut()[dof + a] = hp.cfg.joint_damping as Real;
+                    disp[dof + a] = (follow * if j.kind == JointKind::Spherical { j.axis[a] } else { 1.0 }) as Real;
+                }
+            }
+            mb.apply_displacements(&disp);
+            mb.forward_kinematics(&world.bodies, true);
+            mb.update_rigid_bodies(&mut world.bodies, true);
+        }
+        // Pelvis on the waist: free only along the waist's vertical axis (its spring is explicit).
+        let vertical = Pose::from_rotation(GenericJoint::complete_ang_frame(Vector::Z));
+        let prismatic = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+            .local_frame1(vertical)
+            .local_frame2(vertical)
+            .limits(JointAxis::LinX, [-0.15, 0.15])
+            .contacts_enabled(false)
+            .build();
+        world.insert_impulse_joint(exo[0], bodies[0], prismatic);
+        let exo_link = |n: &str| exo[model.link_index(n).expect("exo link")];
+        let human_link = |n: &str| bodies[h.link_index(n).expect("human link")];
+        let femur = strap_anchors(hp.cfg.femur_strap, hp.cfg.strap_radius);
+        let tibia = strap_anchors(hp.cfg.tibia_strap, hp.cfg.strap_radius);
+        let straps = [
+            Strap { exo: exo_link(THIGHS[0]), human: human_link(HUMAN_THIGHS[0]), anchors: femur },
+            Strap { exo: exo_link(THIGHS[1]), human: human_link(HUMAN_THIGHS[1]), anchors: femur },
+            Strap { exo: exo_link(SHANKS[0]), human: human_link(HUMAN_SHANKS[0]), anchors: tibia },
+            Strap { exo: exo_link(SHANKS[1]), human: human_link(HUMAN_SHANKS[1]), anchors: tibia },
+        ];
+        let clamp = foot_clamp_anchors();
+        let welds = [
+            Strap { exo: exo_link(FEET[0]), human: human_link(HUMAN_FEET[0]), anchors: clamp },
+            Strap { exo: exo_link(FEET[1]), human: human_link(HUMAN_FEET[1]), anchors: clamp },
+        ];
+        Ok(Self {
+            bodies,
+            masses,
+            exo_pelvis: exo[0],
+            straps,
+            welds,
+            k_weld: hp.cfg.k_weld,
+            c_weld: hp.cfg.c_weld,
+            k_strap: hp.cfg.k_strap,
+            c_strap: hp.cfg.c_strap,
+            k_pelvis: hp.cfg.k_pelvis,
+            c_pelvis: hp.cfg.c_pelvis,
+            forces: [Vector3::zeros(); 5],
+        })
+    }
+
+    /// Adds one spring's force between two body points and returns the force on the exoskeleton.
+    fn spring(bodies: &mut RigidBodySet, k: f64, c: f64, exo: RigidBodyHandle, xe: Vector3<f64>, human: RigidBodyHandle, xh: Vector3<f64>, axis: Option<Vector3<f64>>) -> Vector3<f64> {
+        let ve = na_vec(bodies[exo].velocity_at_point(vec3(&xe)));
+        let vh = na_vec(bodies[human].velocity_at_point(vec3(&xh)));
+        let mut f = spring_force(k, c, &xh, &xe, &vh, &ve);
+        if let Some(a) = axis {
+            f = a * a.dot(&f);
+        }
+        bodies[human].add_force_at_point(vec3(&f), vec3(&xh), false);
+        bodies[exo].add_force_at_point(vec3(&-f), vec3(&xe), false);
+        -f
+    }
+
+    /// Applies the pelvis and strap spring forces for the coming step and records them.
+    pub fn apply(&mut self, bodies: &mut RigidBodySet) {
+        let pe = to_iso(bodies[self.exo_pelvis].position());
+        let ph = to_iso(bodies[self.bodies[0]].position());
+        let axis = pe.rotation * Vector3::z();
+        self.forces[0] = Self::spring(bodies, self.k_pelvis, self.c_pelvis, self.exo_pelvis, pe.translation.vector, self.bodies[0], ph.translation.vector, Some(axis));
+        for (s, strap) in self.straps.iter().enumerate() {
+            let (pe, ph) = (to_iso(bodies[strap.exo].position()), to_iso(bodies[strap.human].position()));
+            self.forces[1 + s] = Self::strap(bodies, strap, self.k_strap, self.c_strap);
+        }
+        for weld in &self.welds {
+            Self::strap(bodies, weld, self.k_weld, self.c_weld);
+        }
+    }
+
+    /// Applies a strap's springs and returns their total force on the exoskeleton.
+    fn strap(bodies: &mut RigidBodySet, strap: &Strap, k: f64, c: f64) -> Vector3<f64> {
+        let (pe, ph) = (to_iso(bodies[strap.exo].position()), to_iso(bodies[strap.human].position()));
+        strap.anchors.iter().fold(Vector3::zeros(), |sum, a| {
+            let (xe, xh) = ((pe * Point3::from(*a)).coords, (ph * Point3::from(*a)).coords);
+            sum + Self::spring(bodies, k, c, strap.exo, xe, strap.human, xh, None)
+        })
+    }
+}
