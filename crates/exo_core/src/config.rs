@@ -180,6 +180,8 @@ pub struct PerturbationConfig {
     pub limb_max: f64,
     /// Interval between new random targets, s.
     pub resample_s: f64,
+    /// Duration of each push within the interval, s.
+    pub pulse_s: f64,
     /// First-order time constant towards each new target, s.
     pub smoothing_s: f64,
 }

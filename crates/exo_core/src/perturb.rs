@@ -1,12 +1,20 @@
 //! Push perturbations (Case 2): random forces on the hip (pelvis), femurs (thighs) and tibias
 //! (shanks), varying in time.
 //!
-//! Schedule: every `resample_s` seconds each body draws a new target force — the hip a magnitude
+//! Schedule: every `resample_s` seconds each body draws a new target force, held for the first
+//! `pulse_s` seconds of the interval and zero for the rest (a push; `pulse_s = resample_s` gives a
+//! force that is always on) — the hip a magnitude
 //! in (0, scale·hip_max) N within `hip_cone_deg` of the downward vertical (an upward 350 N push
 //! would lift the 20.4 kg exoskeleton off the ground, so "vertical" is read as pressing down),
 //! femurs and tibias a magnitude in (0, scale·limb_max) N in a uniformly random direction — and
 //! the applied force follows the target through a first-order lag of time constant `smoothing_s`,
 //! so pushes rise and fall smoothly rather than jump.
+//!
+//! Why pushes rather than a force that is always on: at the paper's magnitudes a sustained 100 N
+//! sideways force on a shank exceeds what friction can hold under that foot (about 100 N of
+//! normal force at mu = 1 for the 20.4 kg exoskeleton), so the foot slides whatever the controller
+//! does; a push of `pulse_s` keeps the paper's magnitudes and directions and leaves the task
+//! physically possible.
 
 use crate::config::PerturbationConfig;
 use rand::Rng;
@@ -66,6 +74,9 @@ impl Perturbation {
             self.draw(rng);
             self.since_resample = 0.0;
         }
+        if self.since_resample >= self.cfg.pulse_s {
+            self.targets = [Vector3::zeros(); NUM_PERTURBED];
+        }
         self.since_resample += dt;
         let a = if self.cfg.smoothing_s > 0.0 { 1.0 - (-dt / self.cfg.smoothing_s).exp() } else { 1.0 };
         for k in 0..NUM_PERTURBED {
@@ -85,6 +96,7 @@ mod tests {
     fn magnitudes_and_hip_cone_respect_the_paper() {
         let mut cfg = EnvConfig::resolve("case2", "").unwrap().perturbation;
         cfg.scale = 1.75;
+        cfg.pulse_s = cfg.resample_s;
         let mut p = Perturbation::new(&cfg);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let (mut hip_max, mut limb_max, mut cone_max) = (0.0f64, 0.0f64, 0.0f64);
