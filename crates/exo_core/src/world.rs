@@ -219,6 +219,10 @@ impl ExoWorld {
         world.integration_parameters.dt = params.dt as Real;
         world.integration_parameters.num_solver_iterations = params.solver_iterations;
         world.integration_parameters.friction_model = FrictionModel::Coulomb;
+        // Rapier's extra position-stabilization pass pushes the feet apart (about 30 N of lateral
+        // thrust per foot when standing, shifting each CoP 1.2 cm outward); the contacts' own soft
+        // bias keeps penetration at the sub-millimetre level without it.
+        world.integration_parameters.num_internal_stabilization_iterations = 0;
 
         let ground_body = world.insert_body(RigidBodyBuilder::fixed());
         let ground = world.insert_collider(
