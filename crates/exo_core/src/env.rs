@@ -177,6 +177,7 @@ fn world_params(cfg: &EnvConfig, s: &Sample, human: &Option<Arc<HumanModel>>) ->
         inertia_scale: s.inertia.clone(),
         com_scale: s.com.clone(),
         fixed_root: false,
+        sensor_window: cfg.substeps(),
     }
 }
 

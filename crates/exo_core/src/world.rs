@@ -51,6 +51,8 @@ pub struct WorldParams {
     pub fixed_root: bool,
     /// The passive human strapped in (Case 3), if any.
     pub human: Option<HumanParams>,
+    /// Physics steps the sensor forces are averaged over (the env uses one control step).
+    pub sensor_window: usize,
 }
 
 /// The human of Case 3 and its coupling parameters.
@@ -79,6 +81,7 @@ impl Default for WorldParams {
             com_scale: Vec::new(),
             fixed_root: false,
             human: None,
+            sensor_window: 30,
         }
     }
 }
@@ -114,6 +117,9 @@ pub struct ExoWorld {
     torque: [f64; NUM_JOINTS],
     time: f64,
     human: Option<HumanCoupling>,
+    force_window: Vec<[[Vector3<f64>; SENSORS_PER_FOOT]; NUM_FEET]>,
+    force_window_len: usize,
+    force_slot: usize,
 }
 
 pub(crate) fn vec3(v: &Vector3<f64>) -> Vector {
@@ -323,6 +329,9 @@ impl ExoWorld {
             torque: [0.0; NUM_JOINTS],
             time: 0.0,
             human,
+            force_window: Vec::with_capacity(params.sensor_window.max(1)),
+            force_window_len: params.sensor_window.max(1),
+            force_slot: 0,
         })
     }
 
@@ -442,6 +451,7 @@ impl ExoWorld {
             h.apply(&mut self.world.bodies);
         }
         self.world.step();
+        self.record_sensor_forces();
         let human = self.human.as_ref().map_or(&[][..], |h| h.bodies.as_slice());
         for h in self.bodies.iter().chain(human) {
             let rb = &mut self.world.bodies[*h];
@@ -475,17 +485,32 @@ impl ExoWorld {
         Vector3::new(f.x as f64, f.y as f64, f.z as f64)
     }
 
-    /// Each sensor's force over the last step in its foot's frame, N: `[foot][sensor][xyz]`.
+    /// Each sensor's force in its foot's frame, N, `[foot][sensor][xyz]`: the mean over the last
+    /// `sensor_window` physics steps (a force sensor read at the control rate averages its signal;
+    /// single physics steps alternate by a few percent around the mean).
     pub fn sensor_forces(&self) -> [[[f64; 3]; SENSORS_PER_FOOT]; NUM_FEET] {
         let mut out = [[[0.0; 3]; SENSORS_PER_FOOT]; NUM_FEET];
+        let n = self.force_window.len().max(1) as f64;
         for f in 0..NUM_FEET {
             let rot = self.link_pose(self.model.feet[f]).rotation;
             for s in 0..SENSORS_PER_FOOT {
-                let local = rot.inverse() * self.ground_force(self.sensors[f][s]);
+                let mean = self.force_window.iter().fold(Vector3::zeros(), |sum, w| sum + w[f][s]) / n;
+                let local = rot.inverse() * mean;
                 out[f][s] = [local.x, local.y, local.z];
             }
         }
         out
+    }
+
+    /// Records this step's ground force on every sensor (world frame) into the averaging window.
+    fn record_sensor_forces(&mut self) {
+        let step: [[Vector3<f64>; SENSORS_PER_FOOT]; NUM_FEET] = std::array::from_fn(|f| std::array::from_fn(|s| self.ground_force(self.sensors[f][s])));
+        if self.force_window.len() < self.force_window_len {
+            self.force_window.push(step);
+        } else {
+            self.force_window[self.force_slot] = step;
+        }
+        self.force_slot = (self.force_slot + 1) % self.force_window_len;
     }
 
     /// Per-foot CoP from the sensor forces, foot frame (the sole plane of the sensors).
