@@ -19,7 +19,7 @@ from exorl.ppo.normalizer import ObsNormalizer
 
 #: Env of the tiny training: residual actions limited to ±0.02 rad, so that even a barely trained
 #: policy tracks the reference and the episode runs its whole cycle.
-TRAIN_ENV = {"action_mode": "residual", "episode_cycles": 1, "action.residual_range": 0.02}
+TRAIN_ENV = {"action_mode": "residual", "episode_cycles": 1, "action.residual_range": [0.02, 0.02, 0.02, 0.002]}
 
 SUMMARY_KEYS = (
     "episodes", "seed", "config", "controller", "fall_rate", "cop_in_region_fraction", "reward_mean",
@@ -88,7 +88,7 @@ def test_summary_has_every_key_with_finite_values(evaluated: Path) -> None:
     assert set(s["peak_perturbation_force"]) == set(s["peak_strap_force"]) == set(mcap_log.FORCE_BODIES)
     # The interface of the training env (from the run folder) is applied: residual, ±0.02 rad.
     assert s["overrides"]["action.mode"] == "residual"
-    assert s["overrides"]["action.residual_range"] == pytest.approx(0.02)
+    assert s["overrides"]["action.residual_range"] == pytest.approx([0.02, 0.02, 0.02, 0.002])
 
 
 def test_figures_exist_and_are_not_trivial(evaluated: Path) -> None:

@@ -73,8 +73,9 @@ pub enum ActionMode {
 pub struct ActionConfig {
     /// Absolute or residual targets.
     pub mode: ActionMode,
-    /// Residual mode: bounds of the action, ± rad.
-    pub residual_range: f64,
+    /// Residual mode: offset from the reference per unit action (actions in [-1, 1]) for hip,
+    /// knee, ankle_dp and ankle_ie (both legs alike), rad.
+    pub residual_range: [f64; 4],
     /// Cut-off of the second-order low-pass on actions, Hz.
     pub filter_cutoff_hz: f64,
 }

@@ -333,14 +333,14 @@ impl ExoEnv {
         }
     }
 
-    /// Bounds of each action value: the joint limits (absolute) or ± `residual_range` (residual).
+    /// Bounds of each action value: the joint limits (absolute) or ±1 (residual, scaled by `residual_range`).
     pub fn action_bounds(cfg: &EnvConfig, model: &Model) -> ([f64; NUM_JOINTS], [f64; NUM_JOINTS]) {
         match cfg.action.mode {
             ActionMode::Absolute => {
                 let l = model.joint_limits();
                 (l.map(|x| x[0]), l.map(|x| x[1]))
             }
-            ActionMode::Residual => ([-cfg.action.residual_range; NUM_JOINTS], [cfg.action.residual_range; NUM_JOINTS]),
+            ActionMode::Residual => ([-1.0; NUM_JOINTS], [1.0; NUM_JOINTS]),
         }
     }
 
@@ -354,7 +354,7 @@ impl ExoEnv {
         let next_ref = &self.table.at(self.phase0 + self.step + 1).q;
         let mut raw: [f64; NUM_JOINTS] = match self.cfg.action.mode {
             ActionMode::Absolute => a,
-            ActionMode::Residual => std::array::from_fn(|j| next_ref[j] + a[j]),
+            ActionMode::Residual => std::array::from_fn(|j| next_ref[j] + a[j] * self.cfg.action.residual_range[j % 4]),
         };
         self.filter.apply(&mut raw);
         self.prev_target = self.target;

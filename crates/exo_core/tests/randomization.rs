@@ -57,7 +57,7 @@ fn strength_scales_the_torque_limit() {
     let mut peak = 0.0f32;
     for _ in 0..4 {
         // Knee targets beyond the knee's hard stop at 0: the joint cannot follow, the torque saturates.
-        b.step(&[0.0, -0.5, 0.0, 0.0, 0.0, -0.5, 0.0, 0.0]).unwrap();
+        b.step(&[0.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0]).unwrap();
         peak = field(&b, "torque").iter().fold(peak, |m, t| m.max(t.abs()));
     }
     assert!(peak <= 50.0 + 1e-3, "torque {peak} beyond the 50 N m limit");
