@@ -41,3 +41,21 @@ def test_from_toml_table_and_back():
 def test_rejects_bad_tables_naming_the_key(d, match):
     with pytest.raises(ValueError, match=match):
         PPOConfig.from_dict(d)
+
+
+def test_env_overrides_and_output_gain_round_trip():
+    cfg = PPOConfig.from_dict({"env": {"action_mode": "residual", "reward.sigma_p": 3}, "actor_output_gain": 0.01})
+    assert cfg.env == {"action_mode": "residual", "reward.sigma_p": 3} and cfg.actor_output_gain == 0.01
+    assert PPOConfig.from_dict(cfg.to_dict()) == cfg and PPOConfig().env == {}
+    with pytest.raises(ValueError, match="'env': expected dict"):
+        PPOConfig.from_dict({"env": "residual"})
+
+
+def test_presets_file_tables_build_configs():
+    import exorl
+
+    paper = PPOConfig.from_dict(exorl.ppo_preset("paper"))
+    assert (paper.learning_rate, paper.lr_schedule, paper.num_epochs, paper.clip_range) == (1e-4, "linear", 10, 0.2)
+    assert (paper.minibatch_size, paper.rollout_size, paper.gamma) == (128, 2048, 0.99)
+    fast = PPOConfig.from_dict(exorl.ppo_preset("fast"))
+    assert fast.env["action_mode"] == "residual" and fast.rollout_size % fast.num_envs == 0

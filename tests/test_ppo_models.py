@@ -37,3 +37,13 @@ def test_log_prob_and_entropy_are_diagonal_gaussian():
     torch.testing.assert_close(logp, by_hand)
     torch.testing.assert_close(ent, torch.full((5,), 2 * (0.5 + 0.5 * math.log(2 * math.pi) + 0.3)))
     torch.testing.assert_close(v, m.value(obs))
+
+
+def test_actor_output_gain_scales_only_the_policy_output_layer():
+    torch.manual_seed(2)
+    plain = ActorCritic(10, 4)
+    torch.manual_seed(2)
+    small = ActorCritic(10, 4, actor_output_gain=0.01)
+    torch.testing.assert_close(small.actor[-1].weight, 0.01 * plain.actor[-1].weight)
+    torch.testing.assert_close(small.actor[0].weight, plain.actor[0].weight)
+    torch.testing.assert_close(small.critic[-1].weight, plain.critic[-1].weight)

@@ -28,17 +28,19 @@ def _add_options(parser: argparse.ArgumentParser, cls: type) -> None:
         flag = "--" + f.name.replace("_", "-")
         kind = hints[f.name]
         help_text = f.metadata.get("help", "")
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+        required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING  # type: ignore[misc]
+        default = None if required else (
+            f.default if f.default is not dataclasses.MISSING else f.default_factory())  # type: ignore[misc]
         if kind is bool:
             parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=default, help=help_text)
         elif typing.get_origin(kind) is list:
             (item,) = typing.get_args(kind)
-            parser.add_argument(flag, type=item, nargs="*", default=default, help=help_text)
+            # repeatable: `--env a=1 b=2` and `--env a=1 --env b=2` both give [a=1, b=2]
+            parser.add_argument(flag, type=item, nargs="*", action="extend", default=default, help=help_text)
         else:
             base = next((a for a in typing.get_args(kind) if a is not type(None)), kind)
-            required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING  # type: ignore[misc]
             parser.add_argument(flag, type=base, default=None if required else default, required=required,
-                                help=f"{help_text} (default: {default})" if not required else help_text)
+                                help=f"{help_text} (default: {default})" if default is not None else help_text)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -6,12 +6,12 @@ from .checkpoint import CheckpointError, latest_checkpoint, load_checkpoint, loa
 from .config import PPOConfig
 from .models import ActorCritic
 from .normalizer import ObsNormalizer
-from .runner import REWARD_TERMS, OnPolicyRunner
+from .runner import REWARD_TERMS, OnPolicyRunner, evaluate_policy
 from .storage import Batch, RolloutStorage, compute_gae
 
 __all__ = [
     "PPO", "approx_kl", "surrogate_loss", "value_loss",
     "CheckpointError", "latest_checkpoint", "load_checkpoint", "load_policy", "save_checkpoint",
-    "PPOConfig", "ActorCritic", "ObsNormalizer", "REWARD_TERMS", "OnPolicyRunner",
+    "PPOConfig", "ActorCritic", "ObsNormalizer", "REWARD_TERMS", "OnPolicyRunner", "evaluate_policy",
     "Batch", "RolloutStorage", "compute_gae",
 ]

@@ -7,7 +7,7 @@ gives them; the presets file is the place for named variants, not this module.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 LR_SCHEDULES = ("linear", "adaptive", "constant")
@@ -57,6 +57,9 @@ class PPOConfig:
     """Standardise advantages within each minibatch."""
     init_log_std: float = 0.0
     """Initial log standard deviation of the Gaussian policy (state-independent, learned)."""
+    actor_output_gain: float = 1.0
+    """Factor on the Xavier-uniform weights of the policy's output layer (1 = the paper's plain
+    Xavier init); a small value starts the mean action near 0, i.e. at the reference in residual mode."""
     actor_hidden: tuple[int, ...] = (256, 256, 128)
     """Hidden layer widths of the policy MLP (the paper: 256, 256, 128, ReLU)."""
     critic_hidden: tuple[int, ...] = (256, 256, 128)
@@ -65,6 +68,11 @@ class PPOConfig:
     """Normalised observations are clipped to ``[-obs_clip, obs_clip]``."""
     seed: int = 0
     """Seed of torch and of the first ``env.reset``."""
+    env: dict[str, Any] = field(default_factory=dict)
+    """Environment overrides that go with these settings (``make_vec`` keywords or dotted keys of the
+    env presets, e.g. ``{"action_mode": "residual"}``); ``exorl train`` applies them under its
+    ``--env`` options and stores the merged overrides here, so a checkpoint names its env. PPO itself
+    ignores them."""
 
     def __post_init__(self) -> None:
         self.actor_hidden = tuple(self.actor_hidden)

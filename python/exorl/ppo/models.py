@@ -36,14 +36,19 @@ class ActorCritic(nn.Module):
         actor_hidden: hidden widths of the policy MLP.
         critic_hidden: hidden widths of the value MLP.
         init_log_std: initial value of every entry of ``log_std`` (A,).
+        actor_output_gain: factor on the Xavier-uniform weights of the policy's output layer; a
+            small value starts the mean action near 0 (in residual mode: the reference itself).
     """
 
     def __init__(self, obs_dim: int, action_dim: int, actor_hidden: Sequence[int] = (256, 256, 128),
-                 critic_hidden: Sequence[int] = (256, 256, 128), init_log_std: float = 0.0) -> None:
+                 critic_hidden: Sequence[int] = (256, 256, 128), init_log_std: float = 0.0,
+                 actor_output_gain: float = 1.0) -> None:
         super().__init__()
         self.obs_dim = obs_dim
         self.action_dim = action_dim
         self.actor = mlp(obs_dim, actor_hidden, action_dim)
+        with torch.no_grad():
+            self.actor[-1].weight.mul_(actor_output_gain)
         self.critic = mlp(obs_dim, critic_hidden, 1)
         self.log_std = nn.Parameter(torch.full((action_dim,), float(init_log_std)))
 

@@ -8,10 +8,12 @@ first observation of the next one and the last one in ``infos["final_obs"]`` (ma
 from __future__ import annotations
 
 import os
+import signal
+import threading
 import time
 from collections import deque
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import gymnasium as gym
 import numpy as np
@@ -55,6 +57,38 @@ class EpisodeTracker:
         return {"return": float(ret.mean()), "length": float(length.mean()), "fall_rate": float(fell.mean())}
 
 
+class DeferredInterrupts:
+    """Context manager turning SIGINT (Ctrl-C) and SIGTERM into a request that ``check`` raises as
+    ``KeyboardInterrupt`` at a safe point (between env steps, after a whole update); a second signal
+    raises at once. Outside the main thread it installs nothing and ``check`` never raises."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: dict[int, Any] = {}
+
+    def __enter__(self) -> "DeferredInterrupts":
+        self.requested = False
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._previous[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def check(self) -> None:
+        """Raise ``KeyboardInterrupt`` if a signal arrived."""
+        if self.requested:
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc: Any) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        self._previous.clear()
+
+
 class OnPolicyRunner:
     """PPO on a ``gymnasium.vector.VectorEnv`` with running observation normalisation.
 
@@ -72,11 +106,18 @@ class OnPolicyRunner:
         save_every: checkpoint interval in updates.
         progress: show a tqdm progress bar.
         reward_terms: names of the columns of ``infos["reward_terms"]`` when the env reports it.
+        on_update: called after each update's logging with ``(runner, scalars)``, ``scalars`` being
+            the values written to TensorBoard (``losses/...``, ``episode/...``, ``time/...``, ...);
+            before the checkpoint of that update, so what it stores in ``runner.timings`` is saved.
+        metadata: saved in every checkpoint under ``"run"`` (plain values only: the run's env
+            config name, its resolved env TOML, ...).
     """
 
     def __init__(self, env: gym.vector.VectorEnv, cfg: PPOConfig, out_dir: str | os.PathLike, *,
                  device: str | torch.device = "cpu", torch_threads: int = 1, save_every: int = 50,
-                 progress: bool = True, reward_terms: Sequence[str] = REWARD_TERMS) -> None:
+                 progress: bool = True, reward_terms: Sequence[str] = REWARD_TERMS,
+                 on_update: Callable[["OnPolicyRunner", dict[str, float]], None] | None = None,
+                 metadata: dict[str, Any] | None = None) -> None:
         mode = env.metadata.get("autoreset_mode")
         if mode is not None and mode != gym.vector.AutoresetMode.SAME_STEP:
             raise ValueError(f"the env autoresets in mode {mode}; the runner needs SAME_STEP")
@@ -91,13 +132,15 @@ class OnPolicyRunner:
         self.save_every = save_every
         self.progress = progress
         self.reward_terms = tuple(reward_terms)
+        self.on_update = on_update
+        self.metadata = dict(metadata or {})
         self.obs_dim = int(np.prod(env.single_observation_space.shape))
         self.action_dim = int(np.prod(env.single_action_space.shape))
         self.action_low = env.single_action_space.low
         self.action_high = env.single_action_space.high
 
         self.model = ActorCritic(self.obs_dim, self.action_dim, cfg.actor_hidden, cfg.critic_hidden,
-                                 cfg.init_log_std).to(self.device)
+                                 cfg.init_log_std, cfg.actor_output_gain).to(self.device)
         self.normalizer = ObsNormalizer(self.obs_dim, clip=cfg.obs_clip).to(self.device)
         self.ppo = PPO(self.model, cfg)
         self.storage = RolloutStorage(cfg.num_steps, cfg.num_envs, self.obs_dim, self.action_dim, self.device)
@@ -106,6 +149,7 @@ class OnPolicyRunner:
         """Env samples (all envs) used in completed updates."""
         self.num_updates = 0
         """Completed PPO updates."""
+        self.interrupts = DeferredInterrupts()
         self.timings = {"sample_s": 0.0, "env_s": 0.0, "update_s": 0.0}
         """Cumulative wall time: rollouts (``sample_s``, of which ``env_s`` inside ``env.step``) and
         GAE + PPO updates (``update_s``); carried over on resume."""
@@ -124,6 +168,7 @@ class OnPolicyRunner:
             "config": self.cfg.to_dict(),
             "obs_dim": self.obs_dim,
             "action_dim": self.action_dim,
+            "run": self.metadata,
         })
 
     def load(self, path: str | os.PathLike | None = None) -> Path:
@@ -177,6 +222,7 @@ class OnPolicyRunner:
             t0 = time.perf_counter()
             next_obs, rewards, terminated, truncated, infos = self.env.step(env_actions)
             self.timings["env_s"] += time.perf_counter() - t0
+            self.interrupts.check()
             done = terminated | truncated
             fell = terminated | np.asarray(infos.get("fell", False), dtype=bool)
             self.episodes.step(rewards, done, fell & done)
@@ -197,7 +243,8 @@ class OnPolicyRunner:
 
     def learn(self) -> dict[str, Any]:
         """Train until ``cfg.total_steps`` samples (continuing from the counters after ``load``).
-        Ctrl-C stops after saving a checkpoint.
+        Ctrl-C or SIGTERM stops at the next env step, or after the update under way, and saves a
+        checkpoint of the updates completed; a second one stops at once (still saving).
 
         Returns:
             ``global_step``, ``num_updates``, ``interrupted``, ``checkpoint`` (path), the timings
@@ -215,6 +262,7 @@ class OnPolicyRunner:
         saved_at = -1
         interrupted = False
         try:
+            self.interrupts.__enter__()
             while self.global_step < cfg.total_steps:
                 t0 = time.perf_counter()
                 obs, reward_means = self._rollout(obs)
@@ -232,9 +280,11 @@ class OnPolicyRunner:
                 if self.num_updates % self.save_every == 0:
                     self.save()
                     saved_at = self.num_updates
+                self.interrupts.check()
         except KeyboardInterrupt:
             interrupted = True
         finally:
+            self.interrupts.__exit__()
             bar.close()
             writer.close()
         path = self.save() if saved_at != self.num_updates else self.out_dir / checkpoint_name(saved_at)
@@ -263,9 +313,40 @@ class OnPolicyRunner:
         }
         for tag, value in scalars.items():
             writer.add_scalar(tag, value, step)
+        if self.on_update is not None:
+            self.on_update(self, scalars)
         bar.update(self.cfg.rollout_size)
         postfix = {"sps": f"{sps:.0f}"}
         if episodes:
             postfix |= {"ret": f"{episodes['return']:.1f}", "len": f"{episodes['length']:.0f}",
                         "fall": f"{episodes['fall_rate']:.2f}"}
         bar.set_postfix(postfix, refresh=False)
+
+
+@torch.no_grad()
+def evaluate_policy(env: gym.vector.VectorEnv, model: ActorCritic, normalizer: ObsNormalizer,
+                    seed: int = 0) -> dict[str, np.ndarray]:
+    """Play the first episode of every env of ``env`` (SAME_STEP autoreset) with the mean action
+    ``model.act_deterministic`` and without updating ``normalizer``.
+
+    Returns:
+        ``return`` (N,) summed reward, ``length`` (N,) steps, ``fell`` (N,) bool (terminated, or
+        ``infos["fell"]``) of each env's first episode.
+    """
+    device = next(model.parameters()).device
+    n = env.num_envs
+    low, high = env.single_action_space.low, env.single_action_space.high
+    returns, lengths = np.zeros(n), np.zeros(n, dtype=np.int64)
+    fell, done = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+    obs, _ = env.reset(seed=seed)
+    while not done.all():
+        x = normalizer(torch.as_tensor(obs, dtype=torch.float32, device=device))
+        actions = np.clip(model.act_deterministic(x).cpu().numpy(), low, high)
+        obs, rewards, terminated, truncated, infos = env.step(actions)
+        live = ~done
+        returns[live] += rewards[live]
+        lengths[live] += 1
+        ended = live & (terminated | truncated)
+        fell[ended] = (terminated | np.asarray(infos.get("fell", False), dtype=bool))[ended]
+        done |= ended
+    return {"return": returns, "length": lengths, "fell": fell}

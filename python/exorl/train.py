@@ -1,0 +1,328 @@
+"""`exorl train`: PPO on a squat env preset, with a run folder a researcher can come back to.
+
+The run folder holds ``config.toml`` (the run's names and seed, the PPO settings and the resolved env
+config; written atomically), TensorBoard events, ``curve.csv`` (the learning curve) and checkpoints
+``model_<updates>.pt`` (every ``--save-every`` updates, at the end and on Ctrl-C or SIGTERM).
+``--resume`` continues the run in ``--out`` from its last checkpoint: networks, optimiser, normaliser,
+step counters and timings; options not given on the command line come from the run's ``config.toml``.
+
+Threads: the env steps its envs on ``--env-threads`` rayon threads (0 = one per core) and torch uses
+``--torch-threads`` (default 1) for inference and updates. The two phases alternate, so the env gets
+every core while it samples. Measured on the 2-core machine (fast preset, 32 envs, 16k samples):
+env 2 / torch 1 threads 900-1050 samples/s, env 2 / torch 2 810, env 1 / torch 1 610, env 1 / torch 2
+240 (torch's spinning threads fight the env's); a 4096-sample update (5 epochs) takes 0.38 s on one
+torch thread and 0.48 s on two, and sampling is ~92 % of the wall time.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import re
+import shlex
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import exorl
+from exorl import ConfigError
+
+#: Columns of ``curve.csv``, one row every ``--curve-every`` updates (and after the last one).
+CURVE_COLUMNS = ("update", "samples", "wall_s", "samples_per_s", "return", "length", "fall_rate",
+                 "reward_per_step", "reward_cop", "sample_fraction", "learning_rate", "action_std",
+                 "approx_kl")
+
+#: Env config tables that change what the policy's outputs mean: a run cannot resume across them.
+FIXED_ON_RESUME = ("action.",)
+
+
+@dataclass
+class TrainOptions:
+    """Train a PPO controller. The run folder gets config.toml, TensorBoard events, curve.csv and
+    checkpoints model_<updates>.pt; --resume continues it from its last checkpoint."""
+
+    config: str | None = field(default=None, metadata={
+        "help": "env preset: case1, case2 or case3 (default case1; with --resume, the run's)"})
+    preset: str | None = field(default=None, metadata={
+        "help": "PPO preset of presets.toml: fast or paper (default fast; with --resume, the run's)"})
+    total_steps: int | None = field(default=None, metadata={
+        "help": "env samples (all envs) in the whole training, resumed parts included (default: the preset's)"})
+    num_envs: int | None = field(default=None, metadata={
+        "help": "parallel envs (default: the preset's); must divide the rollout size"})
+    out: str | None = field(default=None, metadata={
+        "help": "run folder (default runs/<config>_<preset>_s<seed>_<date-time>)"})
+    resume: bool = field(default=False, metadata={
+        "help": "continue the run in --out from its last checkpoint (optimiser, normaliser, counters)"})
+    seed: int | None = field(default=None, metadata={
+        "help": "seed of torch and of the envs (default 0; with --resume, the run's)"})
+    env: list[str] = field(default_factory=list, metadata={
+        "help": "env overrides KEY=VALUE (make_vec keywords such as action_mode, or dotted keys such as "
+                "reward.sigma_p; values read as JSON when they parse, else as strings), over the preset's"})
+    ppo: list[str] = field(default_factory=list, metadata={
+        "help": "PPO overrides KEY=VALUE (PPOConfig fields, e.g. learning_rate=3e-4), over the preset's"})
+    torch_threads: int = field(default=1, metadata={
+        "help": "torch threads for inference and updates"})
+    env_threads: int = field(default=0, metadata={
+        "help": "rayon threads stepping the envs; 0 = one per core"})
+    save_every: int = field(default=50, metadata={"help": "updates between checkpoints"})
+    curve_every: int = field(default=5, metadata={"help": "updates between rows of curve.csv"})
+    progress: bool = field(default=True, metadata={"help": "show the progress bar"})
+
+
+# ## Options and the run's config
+
+
+def parse_assignments(items: list[str], what: str) -> dict[str, Any]:
+    """``["a=1", "b=x"]`` -> ``{"a": 1, "b": "x"}``: each value as JSON when it parses, else the string."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--{what} {item!r}: expected KEY=VALUE")
+        try:
+            value = json.loads(text)
+        except json.JSONDecodeError:
+            value = text
+        out[key.strip()] = value
+    return out
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("nan" if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} {v!r} as TOML")
+
+
+def _toml_key(k: str) -> str:
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else json.dumps(k)
+
+
+def to_toml(data: Mapping[str, Any], prefix: str = "") -> str:
+    """A small TOML writer for nested dicts of numbers, strings, booleans and lists of those."""
+    lines = [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, Mapping)]
+    text = "\n".join(lines) + ("\n" if lines else "")
+    for k, v in data.items():
+        if isinstance(v, Mapping):
+            name = f"{prefix}.{_toml_key(k)}" if prefix else _toml_key(k)
+            text += f"\n[{name}]\n" + to_toml(v, name)
+    return text
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        os.fchmod(fd, 0o644)
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, Mapping):
+            out |= _flatten(v, f"{prefix}{k}.")
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+@dataclass
+class RunPlan:
+    """What one invocation trains: names, seed, PPO settings (their ``env`` = the env overrides), folder."""
+
+    config: str
+    preset: str
+    seed: int
+    cfg: Any  # PPOConfig
+    out: Path
+    saved: dict[str, Any] | None
+    """The run folder's ``config.toml`` when resuming (None for a new run)."""
+
+
+def plan_run(opts: TrainOptions) -> RunPlan:
+    """Resolve the options: preset (or, on resume, the run's saved settings), then ``--ppo``,
+    ``--env``, ``--total-steps``, ``--num-envs``; check the run folder."""
+    from exorl.ppo import PPOConfig, latest_checkpoint
+
+    saved = None
+    if opts.resume:
+        if opts.out is None:
+            raise ConfigError("--resume needs --out, the run folder to continue")
+        out = Path(opts.out)
+        if latest_checkpoint(out) is None:
+            raise ConfigError(f"--resume: no checkpoint model_*.pt in {out}")
+        path = out / "config.toml"
+        if path.is_file():
+            import tomllib
+
+            saved = tomllib.loads(path.read_text())
+    run = (saved or {}).get("run", {})
+    for name in ("config", "preset"):
+        given = getattr(opts, name)
+        if saved is not None and given is not None and given != run.get(name):
+            raise ConfigError(f"--resume: the run in {opts.out} was trained with --{name} "
+                              f"{run.get(name)!r}, not {given!r}")
+    config = opts.config or run.get("config", "case1")
+    preset = opts.preset or run.get("preset", "fast")
+    seed = opts.seed if opts.seed is not None else int(run.get("seed", 0))
+
+    ppo = dict(saved["ppo"]) if saved is not None else exorl.ppo_preset(preset)
+    ppo |= parse_assignments(opts.ppo, "ppo")
+    ppo["env"] = dict(ppo.get("env", {})) | parse_assignments(opts.env, "env")
+    for key in ("num_threads", "batch.num_threads"):  # a speed knob: --env-threads
+        ppo["env"].pop(key, None)
+    if opts.total_steps is not None:
+        ppo["total_steps"] = opts.total_steps
+    if opts.num_envs is not None:
+        ppo["num_envs"] = opts.num_envs
+    ppo["seed"] = seed
+    cfg = PPOConfig.from_dict(ppo)
+
+    if opts.out is None:
+        out = Path("runs") / f"{config}_{preset}_s{seed}_{time.strftime('%Y%m%d-%H%M%S')}"
+    else:
+        out = Path(opts.out)
+        if not opts.resume and latest_checkpoint(out) is not None:
+            raise ConfigError(f"{out} already holds a run; continue it with --resume or choose another --out")
+    return RunPlan(config, preset, seed, cfg, out, saved)
+
+
+def config_changes(saved: Mapping[str, Any], ppo: Mapping[str, Any], env: Mapping[str, Any]) -> list[str]:
+    """Differences ``key: old -> new`` between a saved ``config.toml`` and this run's PPO and env
+    configs (the env's thread count left out)."""
+    old = _flatten({"ppo": saved.get("ppo", {}), "env": saved.get("env", {})})
+    new = _flatten({"ppo": ppo, "env": env})
+    keys = [k for k in dict.fromkeys([*old, *new]) if k != "env.batch.num_threads"]
+    norm = lambda v: list(v) if isinstance(v, tuple) else v  # noqa: E731
+    return [f"{k}: {old.get(k, '<unset>')!r} -> {new.get(k, '<unset>')!r}"
+            for k in keys if norm(old.get(k)) != norm(new.get(k))]
+
+
+# ## Learning curve
+
+
+class CurveWriter:
+    """Appends rows of ``CURVE_COLUMNS`` to ``curve.csv`` every ``every`` updates and keeps the
+    run's cumulative wall time in ``runner.timings["wall_s"]`` (saved with each checkpoint)."""
+
+    def __init__(self, path: Path, every: int, num_updates: int, wall_s: float) -> None:
+        self.path = path
+        self.every = max(1, every)
+        self.start = time.perf_counter()
+        self.wall_s0 = wall_s
+        rows = self._rows(num_updates)  # drop rows of updates a resumed run will redo
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(CURVE_COLUMNS)
+            w.writerows(rows)
+
+    def _rows(self, num_updates: int) -> list[list[str]]:
+        if not self.path.is_file():
+            return []
+        with open(self.path, newline="") as f:
+            rows = list(csv.reader(f))
+        return [r for r in rows[1:] if r and r[0].isdigit() and int(r[0]) <= num_updates]
+
+    def __call__(self, runner: Any, scalars: Mapping[str, float]) -> None:
+        wall = self.wall_s0 + time.perf_counter() - self.start
+        runner.timings["wall_s"] = wall
+        last = runner.global_step >= runner.cfg.total_steps
+        if runner.num_updates % self.every and not last:
+            return
+        get = lambda k: scalars.get(k, float("nan"))  # noqa: E731
+        row = [runner.num_updates, runner.global_step, f"{wall:.1f}", f"{get('perf/samples_per_s'):.0f}",
+               f"{get('episode/return'):.2f}", f"{get('episode/length'):.1f}", f"{get('episode/fall_rate'):.3f}",
+               f"{get('reward/total'):.4f}", f"{get('reward/cop'):.4f}", f"{get('time/sample_fraction'):.4f}",
+               f"{get('policy/learning_rate'):.3g}", f"{get('policy/action_std'):.4f}",
+               f"{get('policy/approx_kl'):.4g}"]
+        with open(self.path, "a", newline="") as f:
+            csv.writer(f).writerow(row)
+
+
+# ## The command
+
+
+def run(opts: TrainOptions) -> int:
+    """Train (or resume) as ``opts`` says; print the time split at the end. 0 on success, 2 on an
+    error, 130 when interrupted (after saving)."""
+    from exorl.ppo import CheckpointError, OnPolicyRunner
+
+    plan = plan_run(opts)
+    cfg = plan.cfg
+    env = exorl.make_vec(plan.config, num_envs=cfg.num_envs, seed=plan.seed,
+                         num_threads=opts.env_threads, **cfg.env)
+    try:
+        import tomllib
+
+        env_config = tomllib.loads(env.config_toml)
+        if plan.saved is not None:
+            changes = config_changes(plan.saved, cfg.to_dict(), env_config)
+            fixed = [c for c in changes if c.startswith(tuple(f"env.{p}" for p in FIXED_ON_RESUME))]
+            if fixed:
+                raise ConfigError("--resume: the action settings differ from the run's: " + "; ".join(fixed))
+            for c in changes:
+                print(f"resume: changed {c}", file=sys.stderr)
+        plan.out.mkdir(parents=True, exist_ok=True)
+        meta = {"config": plan.config, "preset": plan.preset, "seed": plan.seed,
+                "command": shlex.join(["exorl", "train", *sys.argv[2:]]) if sys.argv[1:2] == ["train"] else "",
+                "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
+        write_atomic(plan.out / "config.toml",
+                     "# written by `exorl train`: the run's settings, PPO config and resolved env config\n"
+                     + to_toml({"run": meta, "ppo": cfg.to_dict(), "env": env_config}))
+
+        runner = OnPolicyRunner(env, cfg, plan.out, torch_threads=opts.torch_threads,
+                                save_every=opts.save_every, progress=opts.progress,
+                                metadata={"config": plan.config, "preset": plan.preset, "seed": plan.seed,
+                                          "env_toml": env.config_toml})
+        if opts.resume:
+            try:
+                path = runner.load()
+            except CheckpointError as e:
+                print(f"exorl train: error: {e}", file=sys.stderr)
+                return 2
+            print(f"resuming {path} at {runner.global_step:,} samples, update {runner.num_updates}",
+                  file=sys.stderr)
+        runner.on_update = CurveWriter(plan.out / "curve.csv", opts.curve_every, runner.num_updates,
+                                       float(runner.timings.get("wall_s", 0.0)))
+        print(f"training {plan.config} with preset {plan.preset} (seed {plan.seed}, {cfg.num_envs} envs, "
+              f"env overrides {cfg.env or 'none'}) into {plan.out}", file=sys.stderr)
+
+        step0, t0 = runner.global_step, time.perf_counter()
+        result = runner.learn()  # Ctrl-C and SIGTERM stop it after saving
+        elapsed = time.perf_counter() - t0
+    finally:
+        env.close()
+
+    t = result
+    total = t["sample_s"] + t["update_s"]
+    share = lambda x: 100.0 * x / total if total else 0.0  # noqa: E731
+    print(f"{'interrupted' if t['interrupted'] else 'done'}: {t['global_step']:,} samples, "
+          f"{t['num_updates']} updates; this session {t['global_step'] - step0:,} samples in {elapsed:.0f} s "
+          f"({(t['global_step'] - step0) / max(elapsed, 1e-9):.0f} samples/s)")
+    print(f"wall time: sampling {share(t['sample_s']):.1f} % (of it inside env.step {share(t['env_s']):.1f} %), "
+          f"updating {share(t['update_s']):.1f} %  [{t['sample_s']:.1f} s / {t['update_s']:.1f} s]")
+    if "return" in t:
+        print(f"last {len(runner.episodes.finished)} episodes: return {t['return']:.1f}, "
+              f"length {t['length']:.1f}, fall rate {t['fall_rate']:.3f}")
+    print(f"checkpoint: {t['checkpoint']}")
+    return 130 if t["interrupted"] else 0

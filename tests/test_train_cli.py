@@ -1,0 +1,146 @@
+"""`exorl train` on the real env with tiny settings: run folder contents, Ctrl-C, kill and resume."""
+
+import csv
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+
+import pytest
+import torch
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+import exorl
+from exorl.cli import main
+from exorl.ppo.checkpoint import latest_checkpoint
+from exorl.train import TrainOptions, parse_assignments, plan_run
+
+ENVS, ROLLOUT, MINIBATCH, EPOCHS = 4, 64, 32, 2
+TINY = ["--num-envs", str(ENVS), "--env", "episode_cycles=1", "--no-progress",
+        "--ppo", f"rollout_size={ROLLOUT}", f"minibatch_size={MINIBATCH}", f"num_epochs={EPOCHS}",
+        "actor_hidden=[32, 32]", "critic_hidden=[32, 32]", "--env-threads", "1"]
+
+
+def train(*args):
+    return main(["train", *TINY, *map(str, args)])
+
+
+def curve(out):
+    with open(out / "curve.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_smoke_run_writes_config_events_curve_and_checkpoints(tmp_path):
+    out = tmp_path / "run"
+    assert train("--total-steps", 4 * ROLLOUT, "--out", out, "--save-every", 2, "--curve-every", 1,
+                 "--env", "reward.sigma_p=3", "--seed", 7) == 0
+    saved = tomllib.loads((out / "config.toml").read_text())
+    assert saved["run"] == saved["run"] | {"config": "case1", "preset": "fast", "seed": 7}
+    assert saved["ppo"]["num_envs"] == ENVS and saved["ppo"]["rollout_size"] == ROLLOUT
+    assert saved["ppo"]["env"]["episode_cycles"] == 1 and saved["ppo"]["env"]["reward.sigma_p"] == 3
+    fast = exorl.ppo_preset("fast")
+    assert saved["ppo"]["env"] == fast.get("env", {}) | {"episode_cycles": 1, "reward.sigma_p": 3}
+    assert saved["env"] == exorl.resolve_config("case1", num_threads=1, **saved["ppo"]["env"])
+    assert saved["env"]["reward"]["sigma_p"] == 3.0 and saved["env"]["episode"]["cycles"] == 1
+
+    assert sorted(p.name for p in out.glob("model_*.pt")) == ["model_000002.pt", "model_000004.pt"]
+    data = torch.load(out / "model_000004.pt", weights_only=True)
+    assert (data["global_step"], data["num_updates"]) == (4 * ROLLOUT, 4)
+    assert data["run"]["config"] == "case1" and "[action]" in data["run"]["env_toml"]
+    assert data["config"]["env"] == saved["ppo"]["env"] and data["timings"]["wall_s"] > 0
+
+    acc = EventAccumulator(str(out))
+    acc.Reload()
+    tags = set(acc.Tags()["scalars"])
+    # (no episode ends within this tiny run: episode stats are checked in tests/test_ppo_runner.py)
+    assert {"losses/policy", "policy/approx_kl", "reward/cop", "time/sample_fraction"} <= tags
+    assert [e.step for e in acc.Scalars("losses/value")] == [ROLLOUT * k for k in (1, 2, 3, 4)]
+
+    rows = curve(out)
+    assert [int(r["update"]) for r in rows] == [1, 2, 3, 4]
+    assert [int(r["samples"]) for r in rows] == [ROLLOUT * k for k in (1, 2, 3, 4)]
+    assert 0 < float(rows[-1]["sample_fraction"]) < 1
+
+
+def test_new_run_refuses_a_used_folder_and_resume_needs_one(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert train("--total-steps", ROLLOUT, "--out", out) == 0
+    assert train("--total-steps", ROLLOUT, "--out", out) == 2
+    assert "--resume" in capsys.readouterr().err
+    assert train("--out", tmp_path / "empty", "--resume") == 2
+    assert "no checkpoint" in capsys.readouterr().err
+
+
+def _start(out, total_steps):
+    cmd = [sys.executable, "-m", "exorl.cli", "train", *TINY, "--total-steps", str(total_steps),
+           "--out", str(out), "--save-every", "1", "--curve-every", "1"]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for(path, proc, timeout=60.0):
+    t0 = time.monotonic()
+    while not path.exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() - t0 < timeout, f"no {path} after {timeout} s"
+        time.sleep(0.05)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["ctrl-c", "kill"])
+def test_stop_and_resume_reaches_the_same_step_count_with_continuing_counters(tmp_path, sig):
+    out, total = tmp_path / "run", 12 * ROLLOUT
+    proc = _start(out, 1000 * ROLLOUT)
+    _wait_for(out / "model_000002.pt", proc)
+    proc.send_signal(sig)
+    stdout, stderr = proc.communicate(timeout=60)
+    if sig == signal.SIGINT:  # Ctrl-C: saved, clean exit with the interrupt status and the time split
+        assert proc.returncode == 130, stderr
+        assert "interrupted" in stdout and "wall time: sampling" in stdout
+    else:
+        assert proc.returncode == -signal.SIGKILL
+    stopped = torch.load(latest_checkpoint(out), weights_only=True)
+    k = stopped["num_updates"]
+    assert k >= 2 and stopped["global_step"] == k * ROLLOUT and k < 12
+
+    # resume: options not given come from the run's config.toml; the total is raised to 12 updates
+    assert main(["train", "--out", str(out), "--resume", "--total-steps", str(total), "--no-progress",
+                 "--curve-every", "1"]) == 0
+    final = torch.load(latest_checkpoint(out), weights_only=True)
+    assert latest_checkpoint(out).name == "model_000012.pt"
+    assert (final["global_step"], final["num_updates"]) == (total, 12)
+    assert final["config"]["num_envs"] == ENVS and final["config"]["actor_hidden"] == [32, 32]
+    # Adam's step counter went on from the stopped run's: one step per minibatch of every update
+    steps = [s["step"].item() for s in final["optimizer"]["state"].values()]
+    assert set(steps) == {12 * EPOCHS * ROLLOUT // MINIBATCH}
+    # the normaliser kept the stopped run's samples: its own plus one reset per run
+    count = final["obs_normalizer"]["count"].item()  # Ctrl-C may add a part-rollout's observations
+    assert count == total + 2 * ENVS if sig == signal.SIGKILL else count >= total + 2 * ENVS
+    assert final["timings"]["sample_s"] > stopped["timings"]["sample_s"]
+    assert final["timings"]["wall_s"] > stopped["timings"]["wall_s"]
+    # the learning curve has every update once, none from updates lost with the killed process
+    rows = curve(out)
+    assert [int(r["update"]) for r in rows] == list(range(1, 13))
+    assert [float(r["wall_s"]) for r in rows] == sorted(float(r["wall_s"]) for r in rows)
+
+
+def test_resume_refuses_changed_action_settings_and_networks(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert train("--total-steps", ROLLOUT, "--out", out, "--env", "action_mode=residual") == 0
+    assert train("--total-steps", 2 * ROLLOUT, "--out", out, "--resume", "--env", "action_mode=absolute") == 2
+    assert "action.mode" in capsys.readouterr().err
+    assert train("--total-steps", 2 * ROLLOUT, "--out", out, "--resume", "--ppo", "actor_hidden=[16]") == 2
+    assert "does not fit" in capsys.readouterr().err
+    assert main(["train", "--out", str(out), "--resume", "--config", "case2"]) == 2
+    assert "trained with --config 'case1'" in capsys.readouterr().err
+
+
+def test_options_parse_json_values_and_name_the_default_folder():
+    assert parse_assignments(["a=1", "b=0.5", "c=true", "d=residual", "e=[1, 2]", "f={\"x\": 1}"], "env") == {
+        "a": 1, "b": 0.5, "c": True, "d": "residual", "e": [1, 2], "f": {"x": 1}}
+    with pytest.raises(exorl.ConfigError, match="KEY=VALUE"):
+        parse_assignments(["novalue"], "ppo")
+    plan = plan_run(TrainOptions(seed=3, ppo=["learning_rate=3e-4"]))
+    assert plan.out.parent.name == "runs" and plan.out.name.startswith("case1_fast_s3_")
+    assert plan.cfg.learning_rate == 3e-4 and plan.cfg.seed == 3
+    with pytest.raises(ValueError, match="unknown PPO config key 'learning_rat'"):
+        plan_run(TrainOptions(ppo=["learning_rat=3e-4"]))
