@@ -1,9 +1,10 @@
 """PPO learns on the real env: standing under random pushes with randomized dynamics, in about 2 minutes.
 
-The untrained policy's residuals (a plain Xavier init: random offsets of ~0.1-0.3 rad on the sagittal
-PD targets) make it fall within a second; training must learn to cancel them. The returns compared are
-those of deterministic (mean-action) episodes on envs seeded apart from the training ones, with the
-same (trained) observation normaliser before and after, so only the network weights differ.
+The untrained policy (the paper's plain Xavier init) sends large random residuals (up to the +-1 bound,
+0.2 rad on hip, knee and ankle) to the PD targets and falls within a second; training must learn to
+cancel them. The returns compared are those of deterministic (mean-action) episodes on envs seeded
+apart from the training ones, with the same (trained) observation normaliser before and after, so only
+the network weights differ. Measured: 89 -> 213 (of at most 432), falls 1.00 -> 0.81.
 """
 
 import copy
@@ -22,7 +23,7 @@ TOTAL_STEPS = 40 * 2048
 def test_training_lifts_the_deterministic_return_far_above_the_untrained_policy(tmp_path):
     cfg = PPOConfig(num_envs=NUM_ENVS, total_steps=TOTAL_STEPS, rollout_size=2048, minibatch_size=512,
                     num_epochs=5, learning_rate=1e-3, lr_schedule="adaptive", desired_kl=0.01,
-                    clip_value_loss=False, value_coef=1.0, max_grad_norm=1.0, init_log_std=-2.3,
+                    clip_value_loss=False, value_coef=1.0, max_grad_norm=1.0, init_log_std=-0.7,
                     actor_output_gain=1.0, seed=0)
     env = exorl.make_vec("case1", num_envs=NUM_ENVS, seed=0, **SETTING)
     eval_env = exorl.make_vec("case1", num_envs=2 * NUM_ENVS, seed=1000, **SETTING)
