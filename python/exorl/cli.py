@@ -36,7 +36,9 @@ def _add_options(parser: argparse.ArgumentParser, cls: type) -> None:
         elif typing.get_origin(kind) is list:
             (item,) = typing.get_args(kind)
             # repeatable: `--env a=1 b=2` and `--env a=1 --env b=2` both give [a=1, b=2]
-            parser.add_argument(flag, type=item, nargs="*", action="extend", default=default, help=help_text)
+            # (default None: argparse's extend would append to a default list instead of replacing it)
+            parser.add_argument(flag, type=item, nargs="*", action="extend", default=None,
+                                help=f"{help_text} (default: {' '.join(map(str, default)) or 'none'})")
         else:
             base = next((a for a in typing.get_args(kind) if a is not type(None)), kind)
             parser.add_argument(flag, type=base, default=None if required else default, required=required,
@@ -61,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
         loaded[name] = (mod, cls)
     args = parser.parse_args(argv)
     mod, cls = loaded[args.command]
-    opts = cls(**{f.name: getattr(args, f.name) for f in dataclasses.fields(cls)})
+    given = {f.name: getattr(args, f.name) for f in dataclasses.fields(cls)}
+    opts = cls(**{k: v for k, v in given.items() if v is not None})
     from exorl import ExorlError
 
     try:
