@@ -31,6 +31,7 @@ from typing import Any, Mapping
 
 import exorl
 from exorl import ConfigError
+from exorl.policy_io import flat
 
 #: Columns of ``curve.csv``, one row every ``--curve-every`` updates (and after the last one).
 CURVE_COLUMNS = ("update", "samples", "wall_s", "samples_per_s", "return", "length", "fall_rate",
@@ -136,16 +137,6 @@ def write_atomic(path: Path, text: str) -> None:
         raise
 
 
-def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        if isinstance(v, Mapping):
-            out |= _flatten(v, f"{prefix}{k}.")
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
-
-
 @dataclass
 class RunPlan:
     """What one invocation trains: names, seed, PPO settings (their ``env`` = the env overrides), folder."""
@@ -210,8 +201,8 @@ def plan_run(opts: TrainOptions) -> RunPlan:
 def config_changes(saved: Mapping[str, Any], ppo: Mapping[str, Any], env: Mapping[str, Any]) -> list[str]:
     """Differences ``key: old -> new`` between a saved ``config.toml`` and this run's PPO and env
     configs (the env's thread count left out)."""
-    old = _flatten({"ppo": saved.get("ppo", {}), "env": saved.get("env", {})})
-    new = _flatten({"ppo": ppo, "env": env})
+    old = flat({"ppo": saved.get("ppo", {}), "env": saved.get("env", {})})
+    new = flat({"ppo": ppo, "env": env})
     keys = [k for k in dict.fromkeys([*old, *new]) if k != "env.batch.num_threads"]
     norm = lambda v: list(v) if isinstance(v, tuple) else v  # noqa: E731
     return [f"{k}: {old.get(k, '<unset>')!r} -> {new.get(k, '<unset>')!r}"
