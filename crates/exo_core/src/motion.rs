@@ -74,9 +74,16 @@ impl Motion {
         let (t0, t1) = (time(k), time(k + 1));
         let h = t1 - t0;
         let s = (t - t0) / h;
+        // Monotone (Fritsch-Butland, as in PCHIP) tangents: zero at a plateau or turning keyframe,
+        // so the curve never overshoots its keyframes (a knee keyframe at its 0 limit stays there).
         let slope = |i: isize, c: usize| {
-            let (a, b) = ((val(i, c) - val(i - 1, c)) / (time(i) - time(i - 1)), (val(i + 1, c) - val(i, c)) / (time(i + 1) - time(i)));
-            0.5 * (a + b)
+            let (h0, h1) = (time(i) - time(i - 1), time(i + 1) - time(i));
+            let (a, b) = ((val(i, c) - val(i - 1, c)) / h0, (val(i + 1, c) - val(i, c)) / h1);
+            if a * b <= 0.0 {
+                return 0.0;
+            }
+            let (w0, w1) = (2.0 * h1 + h0, h1 + 2.0 * h0);
+            (w0 + w1) / (w0 / a + w1 / b)
         };
         for c in 0..4 {
             let (p0, p1, m0, m1) = (val(k, c), val(k + 1, c), slope(k, c) * h, slope(k + 1, c) * h);
@@ -180,6 +187,25 @@ mod tests {
         // Periodic: t and t + period agree.
         let (a, b) = (motion.sample(1.3).0, motion.sample(5.3).0);
         assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-9));
+    }
+
+    #[test]
+    fn spline_never_overshoots_its_keyframes() {
+        // Between two keyframes every joint stays within their values: standing segments stay
+        // flat and the knee never passes its 0 (full extension) limit.
+        let motion = Motion::builtin("squat").unwrap();
+        let n = motion.keyframes.len();
+        for (i, k) in motion.keyframes.iter().enumerate() {
+            let next = &motion.keyframes[(i + 1) % n];
+            let t1 = if i + 1 == n { motion.period } else { next[0] };
+            for s in 0..=100 {
+                let q = motion.sample(k[0] + (t1 - k[0]) * s as f64 / 100.0).0;
+                for c in 0..4 {
+                    let (lo, hi) = (k[c + 1].min(next[c + 1]), k[c + 1].max(next[c + 1]));
+                    assert!(q[c] >= lo - 1e-12 && q[c] <= hi + 1e-12, "joint {c} at {} overshoots [{lo}, {hi}]: {}", k[0], q[c]);
+                }
+            }
+        }
     }
 
     #[test]
