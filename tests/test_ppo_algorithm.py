@@ -88,3 +88,24 @@ def test_adaptive_schedule_shrinks_lr_when_kl_is_too_large():
     assert lr == pytest.approx(max(1e-3, 1e-2 / 1.5 ** 7))
     _, ppo, s = make(learning_rate=1e-4, lr_schedule="adaptive", desired_kl=1e3, max_lr=1e-3)
     assert ppo.update(s, progress=0.0)["learning_rate"] == pytest.approx(1e-3)
+
+
+def test_value_network_has_its_own_step_size_and_clip():
+    # Returns of O(100) (the squat's): with the paper's single small step size the critic barely
+    # moves in one update; its own larger step size fits them, and the policy's step is unchanged
+    # because each network's gradient is clipped on its own.
+    def after_update(**kw):
+        model, ppo, s = make(learning_rate=1e-5, lr_schedule="linear", max_grad_norm=0.5, **kw)
+        s.returns += 100.0
+        actor_before = [p.detach().clone() for p in model.actor.parameters()]
+        stats = ppo.update(s, progress=0.5)
+        moved = sum((p - q).abs().sum().item() for p, q in zip(model.actor.parameters(), actor_before))
+        with torch.no_grad():
+            err = (model.value(s.obs.flatten(0, 1)) - s.returns.flatten()).abs().mean().item()
+        return err, moved, ppo.optimizer.param_groups[1]["lr"], stats["learning_rate"]
+
+    err_shared, moved_shared, lr_shared, _ = after_update()
+    err_own, moved_own, lr_own, lr_policy = after_update(critic_learning_rate=1.0)
+    assert err_own < 0.5 * err_shared and err_shared > 95.0
+    assert moved_own == pytest.approx(moved_shared, rel=1e-3)
+    assert (lr_shared, lr_own, lr_policy) == pytest.approx((0.5e-5, 0.5, 0.5e-5))

@@ -45,7 +45,7 @@ def approx_kl(log_probs: torch.Tensor, old_log_probs: torch.Tensor) -> torch.Ten
 
 
 class PPO:
-    """Adam on policy and value parameters together, ``cfg.num_epochs`` passes of
+    """Adam on policy and value parameters (one loss, two step sizes), ``cfg.num_epochs`` passes of
     ``cfg.num_minibatches`` minibatches per update.
 
     Args:
@@ -56,16 +56,30 @@ class PPO:
     def __init__(self, model: ActorCritic, cfg: PPOConfig) -> None:
         self.model = model
         self.cfg = cfg
-        self.optimizer = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate)
+        actor = [*model.actor.parameters(), model.log_std]
+        critic = list(model.critic.parameters())
+        # Two parameter groups: the policy's (group 0, the schedule's ``learning_rate``) and the
+        # value network's (``critic_learning_rate`` when set): a value of O(100) fitted from 0 at a
+        # policy-sized step would leave the advantages meaningless for most of a short training.
+        self.optimizer = torch.optim.Adam([{"params": actor, "lr": cfg.learning_rate},
+                                           {"params": critic, "lr": self.critic_learning_rate_start}])
+        # Gradients are clipped per group, so early value errors cannot use up the policy's norm.
+        self._clip_groups = (actor, critic)
 
     @property
     def learning_rate(self) -> float:
-        """Current Adam step size."""
+        """Current Adam step size of the policy."""
         return self.optimizer.param_groups[0]["lr"]
 
+    @property
+    def critic_learning_rate_start(self) -> float:
+        """The value network's step size before any schedule: ``critic_learning_rate`` or, when
+        that is 0, ``learning_rate``."""
+        cfg = self.cfg
+        return cfg.critic_learning_rate if cfg.critic_learning_rate > 0.0 else cfg.learning_rate
+
     def _set_learning_rate(self, lr: float) -> None:
-        for group in self.optimizer.param_groups:
-            group["lr"] = lr
+        self.optimizer.param_groups[0]["lr"] = lr
 
     def _adapt_learning_rate(self, kl: float) -> None:
         """rsl_rl's rule: divide by 1.5 above 2x the desired KL, multiply by 1.5 below half of it."""
@@ -89,7 +103,9 @@ class PPO:
         """
         cfg = self.cfg
         if cfg.lr_schedule == "linear":
-            self._set_learning_rate(cfg.learning_rate * (1.0 - progress))
+            policy, critic = self.optimizer.param_groups
+            policy["lr"] = cfg.learning_rate * (1.0 - progress)
+            critic["lr"] = self.critic_learning_rate_start * (1.0 - progress)
         value_clip = cfg.clip_range if cfg.clip_value_loss else None
         sums = dict.fromkeys(("policy_loss", "value_loss", "entropy", "approx_kl", "clip_fraction"), 0.0)
         n = 0
@@ -109,7 +125,8 @@ class PPO:
 
             self.optimizer.zero_grad(set_to_none=True)
             loss.backward()
-            nn.utils.clip_grad_norm_(self.model.parameters(), cfg.max_grad_norm)
+            for group in self._clip_groups:
+                nn.utils.clip_grad_norm_(group, cfg.max_grad_norm)
             self.optimizer.step()
 
             for key, value in (("policy_loss", pg_loss.item()), ("value_loss", v_loss.item()),

@@ -41,9 +41,13 @@ class PPOConfig:
     entropy_coef: float = 0.0
     """Weight of the entropy bonus (subtracted from the loss)."""
     max_grad_norm: float = 0.5
-    """Global L2 norm the gradients of all parameters are clipped to."""
+    """L2 norm the gradients are clipped to, of the policy's (with ``log_std``) and of the value
+    network's parameters separately."""
     learning_rate: float = 1e-4
     """Adam step size: the initial value ("linear"), the fixed value ("constant") or the start ("adaptive")."""
+    critic_learning_rate: float = 0.0
+    """Adam step size of the value network (decayed like the policy's by "linear", fixed otherwise);
+    0 = the same as ``learning_rate`` (the paper's single step size)."""
     lr_schedule: str = "linear"
     """"linear": decays to 0 at ``total_steps`` (the paper); "adaptive": scaled by 1.5 to keep the
     approximate KL near ``desired_kl`` (rsl_rl); "constant"."""
