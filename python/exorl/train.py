@@ -19,11 +19,9 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import re
 import shlex
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,6 +29,7 @@ from typing import Any, Mapping
 
 import exorl
 from exorl import ConfigError
+from exorl.atomic import write_atomic
 from exorl.policy_io import flat
 
 #: Columns of ``curve.csv``, one row every ``--curve-every`` updates (and after the last one).
@@ -120,21 +119,6 @@ def to_toml(data: Mapping[str, Any], prefix: str = "") -> str:
             name = f"{prefix}.{_toml_key(k)}" if prefix else _toml_key(k)
             text += f"\n[{name}]\n" + to_toml(v, name)
     return text
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        os.fchmod(fd, 0o644)
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 @dataclass
@@ -277,9 +261,9 @@ def run(opts: TrainOptions) -> int:
         meta = {"config": plan.config, "preset": plan.preset, "seed": plan.seed,
                 "command": shlex.join(["exorl", "train", *sys.argv[2:]]) if sys.argv[1:2] == ["train"] else "",
                 "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
-        write_atomic(plan.out / "config.toml",
-                     "# written by `exorl train`: the run's settings, PPO config and resolved env config\n"
-                     + to_toml({"run": meta, "ppo": cfg.to_dict(), "env": env_config}))
+        text = ("# written by `exorl train`: the run's settings, PPO config and resolved env config\n"
+                + to_toml({"run": meta, "ppo": cfg.to_dict(), "env": env_config}))
+        write_atomic(plan.out / "config.toml", lambda f: f.write(text.encode()))
 
         runner = OnPolicyRunner(env, cfg, plan.out, torch_threads=opts.torch_threads,
                                 save_every=opts.save_every, progress=opts.progress,

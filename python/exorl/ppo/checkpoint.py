@@ -11,12 +11,12 @@ from __future__ import annotations
 import os
 import pickle
 import re
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import torch
 
+from ..atomic import write_atomic
 from .config import PPOConfig
 from .models import ActorCritic
 from .normalizer import ObsNormalizer
@@ -35,26 +35,8 @@ def checkpoint_name(num_updates: int) -> str:
 
 
 def save_checkpoint(path: str | os.PathLike, data: dict[str, Any]) -> Path:
-    """Write ``data`` to ``path`` atomically: a temporary file in the same folder, fsync, then
-    ``os.replace``, so a reader sees the old file or the new one, never half of one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(data, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    dir_fd = os.open(path.parent, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)
-    finally:
-        os.close(dir_fd)
-    return path
+    """Write ``data`` to ``path`` atomically (see :func:`exorl.atomic.write_atomic`)."""
+    return write_atomic(path, lambda f: torch.save(data, f))
 
 
 def load_checkpoint(path: str | os.PathLike, obs_dim: int | None = None, action_dim: int | None = None,
