@@ -156,7 +156,6 @@ impl HumanCoupling {
         let axis = pe.rotation * Vector3::z();
         self.forces[0] = Self::spring(bodies, self.k_pelvis, self.c_pelvis, self.exo_pelvis, pe.translation.vector, self.bodies[0], ph.translation.vector, Some(axis));
         for (s, strap) in self.straps.iter().enumerate() {
-            let (pe, ph) = (to_iso(bodies[strap.exo].position()), to_iso(bodies[strap.human].position()));
             self.forces[1 + s] = Self::strap(bodies, strap, self.k_strap, self.c_strap);
         }
         for weld in &self.welds {
