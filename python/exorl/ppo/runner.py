@@ -262,29 +262,28 @@ class OnPolicyRunner:
         saved_at = -1
         interrupted = False
         try:
-            self.interrupts.__enter__()
-            while self.global_step < cfg.total_steps:
-                t0 = time.perf_counter()
-                obs, reward_means = self._rollout(obs)
-                t1 = time.perf_counter()
-                with torch.no_grad():
-                    last_values = self.model.value(obs)
-                self.storage.compute_returns(last_values, cfg.gamma, cfg.gae_lambda)
-                stats = self.ppo.update(self.storage, self.global_step / cfg.total_steps)
-                t2 = time.perf_counter()
-                self.timings["sample_s"] += t1 - t0
-                self.timings["update_s"] += t2 - t1
-                self.global_step += cfg.rollout_size
-                self.num_updates += 1
-                self._log(writer, bar, stats, reward_means, cfg.rollout_size / (t2 - t0), t1 - t0, t2 - t1)
-                if self.num_updates % self.save_every == 0:
-                    self.save()
-                    saved_at = self.num_updates
-                self.interrupts.check()
+            with self.interrupts:
+                while self.global_step < cfg.total_steps:
+                    t0 = time.perf_counter()
+                    obs, reward_means = self._rollout(obs)
+                    t1 = time.perf_counter()
+                    with torch.no_grad():
+                        last_values = self.model.value(obs)
+                    self.storage.compute_returns(last_values, cfg.gamma, cfg.gae_lambda)
+                    stats = self.ppo.update(self.storage, self.global_step / cfg.total_steps)
+                    t2 = time.perf_counter()
+                    self.timings["sample_s"] += t1 - t0
+                    self.timings["update_s"] += t2 - t1
+                    self.global_step += cfg.rollout_size
+                    self.num_updates += 1
+                    self._log(writer, bar, stats, reward_means, cfg.rollout_size / (t2 - t0), t1 - t0, t2 - t1)
+                    if self.num_updates % self.save_every == 0:
+                        self.save()
+                        saved_at = self.num_updates
+                    self.interrupts.check()
         except KeyboardInterrupt:
             interrupted = True
         finally:
-            self.interrupts.__exit__()
             bar.close()
             writer.close()
         path = self.save() if saved_at != self.num_updates else self.out_dir / checkpoint_name(saved_at)
