@@ -178,3 +178,22 @@ def test_in_region_counts_an_unloaded_foot_as_outside() -> None:
     cop = np.array([[[0.034, -0.054], [0.036, 0.0]], [[0.0, 0.0], [0.0, 0.056]]])
     loaded = np.array([[True, True], [False, True]])
     assert in_region(cop, loaded, region).tolist() == [[True, False], [False, False]]
+
+
+def test_weak_motors_fall_by_height_and_each_fall_is_listed_with_its_draw() -> None:
+    # Motors at 5 % of their 100 N m limit hold the straight stance (little knee moment) but not
+    # the descent (~20 N m at the knee): every env's pelvis sinks out of its height band mid-squat.
+    from exorl.evaluate import collect, summarize
+
+    env = exorl.make_vec("case1", num_envs=3, seed=1, randomization="train", rsi=False, episode_cycles=1,
+                         action_mode="residual", **{"pd.torque_scale": 0.05})
+    r = collect(env, lambda obs: np.zeros((obs.shape[0], 8), np.float32), 1, env.episode_steps, 30.0, progress=False)
+    env.close()
+    s = summarize(r, {"lateral": 0.07, "forward": 0.11}, list(exorl.model_info("case1")["joint_names"]))
+    assert s["falls"] == 3 and s["falls_by_reason"]["height"] == 3
+    assert sum(s["falls_by_reason"].values()) == s["falls"]
+    for f in s["fallen"]:
+        assert f["reason"] == "height"
+        assert 0.5 < f["time_s"] < 3.5, f  # during the descent, not at the first step
+        assert 0.8 <= f["friction"] <= 1.6 and 0.8 <= f["weakest_strength"] <= 1.2
+        assert f["weakest_strength"] == min(f["strength"].values())

@@ -10,6 +10,11 @@ from exorl import _core
 
 #: Reward terms, in the order of `info["reward_terms"]`.
 REWARD_TERMS = ("p", "v", "e", "root", "com", "cop", "torque")
+#: Bodies of the ``perturbation_forces`` and ``strap_forces`` info arrays, in array order (the
+#: exoskeleton's pelvis, thighs and shanks; the paper's hip, femur and tibia).
+FORCE_BODIES = ("hip", "femur_l", "femur_r", "tibia_l", "tibia_r")
+#: Feet of the per-foot info arrays (``cop``, ``sensor_forces``, ...), in array order.
+FEET = ("left", "right")
 
 
 def presets() -> dict[str, Any]:

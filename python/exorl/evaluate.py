@@ -11,7 +11,10 @@ initialisation): all start together, and an environment that falls is masked out
   ``stable_region`` rectangle (lateral x forward, centred on the foot's centre); an unloaded foot
   counts as outside;
 - torque peaks are of |tau| over all environments ("max") and the median over environments of each
-  one's own peak ("median_env", the figure to compare with the paper's single rollout).
+  one's own peak ("median_env", the figure to compare with the paper's single rollout);
+- every fall is listed with its time, its reason (``exorl._core.FALL_REASONS``) and the
+  environment's randomization draw (friction, latency, weakest motor, total mass), so a failure
+  can be placed in the randomization space (figure ``falls.png``).
 
 Controllers: ``policy`` (the checkpoint's mean action, clipped to the action bounds) and
 ``pd-reference`` (no learning: residual action 0, i.e. the PD targets are the reference pose).
@@ -30,13 +33,13 @@ import numpy as np
 from tqdm import tqdm
 
 import exorl
-from exorl.config import REWARD_TERMS
+from exorl._core import FALL_REASONS
+from exorl.config import FEET, FORCE_BODIES, REWARD_TERMS
 from exorl.policy_io import RUN_CONFIG, EvaluationError, check_interface, interface_overrides, load_for_env
 
 CONTROLLERS = ("policy", "pd-reference")
-#: Bodies of ``info["perturbation_forces"]`` and ``info["strap_forces"]``, in array order.
-FORCE_BODIES = ("hip", "femur_l", "femur_r", "tibia_l", "tibia_r")
-FEET = ("left", "right")
+#: Per-episode randomization draws kept from the info of the first step.
+DRAWS = ("friction", "latency", "strength", "total_mass")
 
 
 @dataclass
@@ -81,6 +84,10 @@ class Rollout:
     strap_forces: np.ndarray
     fell: np.ndarray
     length: np.ndarray
+    fall_reason: np.ndarray
+    """(N,) code of each env's fall reason (index into ``FALL_REASONS``; 0 = did not fall)."""
+    draws: dict[str, np.ndarray]
+    """Each env's randomization draw by ``DRAWS`` name: (N,) or (N, joints) arrays."""
     env0: dict[str, np.ndarray]
     steps_per_cycle: int
     control_hz: float
@@ -117,6 +124,8 @@ def collect(env: exorl.SquatVecEnv, act: Callable[[np.ndarray], np.ndarray], see
     active = np.ones(n, dtype=bool)
     fell = np.zeros(n, dtype=bool)
     length = np.zeros(n, dtype=np.int64)
+    fall_reason = np.zeros(n, dtype=np.int64)
+    draws: dict[str, np.ndarray] = {}
     poses_prev = env.link_poses(0)
     low, high = env.single_action_space.low, env.single_action_space.high
     bar = tqdm(total=steps, unit="step", desc="evaluate", dynamic_ncols=True, disable=not progress)
@@ -124,6 +133,8 @@ def collect(env: exorl.SquatVecEnv, act: Callable[[np.ndarray], np.ndarray], see
         action = np.clip(act(obs), low, high).astype(np.float32)
         obs, reward, terminated, truncated, info = env.step(action)
         done = terminated | truncated
+        if not draws:
+            draws = {k: np.array(info[k]) for k in DRAWS}
         rec["alive"].append(active.copy())
         rec["reward"].append(reward)
         rec["action"].append(action)
@@ -140,7 +151,9 @@ def collect(env: exorl.SquatVecEnv, act: Callable[[np.ndarray], np.ndarray], see
             env0.setdefault("link_poses", []).append(poses)
             poses_prev = poses
         length += active
-        fell |= active & (terminated | info["fell"])
+        falls = active & (terminated | info["fell"])
+        fall_reason[falls] = info["fall_reason"][falls]
+        fell |= falls
         active &= ~done
         bar.update(1)
         bar.set_postfix(alive=int(active.sum()), fell=int(fell.sum()), refresh=False)
@@ -148,7 +161,7 @@ def collect(env: exorl.SquatVecEnv, act: Callable[[np.ndarray], np.ndarray], see
             break
     bar.close()
     arrays = {k: np.stack(v) for k, v in rec.items()}
-    return Rollout(**arrays, fell=fell, length=length, env0={k: np.stack(v) for k, v in env0.items()},
+    return Rollout(**arrays, fell=fell, length=length, fall_reason=fall_reason, draws=draws, env0={k: np.stack(v) for k, v in env0.items()},
                    steps_per_cycle=steps_per_cycle, control_hz=control_hz, episode_steps=steps)
 
 
@@ -194,8 +207,7 @@ def summarize(r: Rollout, region: dict[str, float], joints: list[str]) -> dict[s
     terms = (r.reward_terms * m).sum((0, 1)) / lived
     return {
         "episodes": int(N),
-        "fall_rate": float(r.fell.mean()),
-        "falls": int(r.fell.sum()),
+        **_falls(r, joints),
         "mean_episode_length_s": float(r.length.mean() / r.control_hz),
         "episode_length_steps": [int(v) for v in r.length],
         "cop_in_region_fraction": {"left": float(inside[..., 0].sum() / lived),
@@ -217,6 +229,25 @@ def summarize(r: Rollout, region: dict[str, float], joints: list[str]) -> dict[s
             "rms_sum": float(np.sqrt((s ** 2).mean())),
             "correlation_left_vs_mirrored_right": corr,
         },
+    }
+
+
+def _falls(r: Rollout, joints: list[str]) -> dict[str, Any]:
+    """Fall rate and count, falls by reason, and each fall with its time and randomization draw."""
+    fallen = np.flatnonzero(r.fell)
+    strength = r.draws["strength"]
+    weakest = strength.argmin(1)
+    return {
+        "fall_rate": float(r.fell.mean()),
+        "falls": int(r.fell.sum()),
+        "falls_by_reason": {name: int((r.fall_reason[fallen] == code).sum())
+                            for code, name in enumerate(FALL_REASONS) if code > 0},
+        "fallen": [{"env": int(i), "time_s": float(r.length[i] / r.control_hz),
+                    "reason": FALL_REASONS[r.fall_reason[i]],
+                    "friction": float(r.draws["friction"][i]), "latency_s": float(r.draws["latency"][i]),
+                    "weakest_motor": joints[weakest[i]], "weakest_strength": float(strength[i, weakest[i]]),
+                    "total_mass_kg": float(r.draws["total_mass"][i]), "strength": _named(strength[i], joints)}
+                   for i in fallen],
     }
 
 
@@ -300,6 +331,8 @@ def run(opts: EvaluateOptions) -> int:
     print(f"{config} {opts.controller}: {opts.envs} episodes of {opts.cycles} cycles in {wall:.1f} s; "
           f"fall rate {summary['fall_rate']:.3f}; CoP in S left {cop['left']:.3f} right {cop['right']:.3f} "
           f"both {cop['both']:.3f}; mean reward {summary['reward_mean']:.3f}")
+    if summary["falls"]:
+        print("  falls by reason: " + ", ".join(f"{k} {v}" for k, v in summary["falls_by_reason"].items() if v))
     for f in files:
         print(f"  wrote {f}")
     return 0

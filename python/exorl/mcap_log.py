@@ -40,12 +40,10 @@ from typing import Any
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
-from exorl.config import REWARD_TERMS
+from exorl.config import FEET, FORCE_BODIES, REWARD_TERMS
 
-FORCE_BODIES = ("hip", "femur_l", "femur_r", "tibia_l", "tibia_r")
 #: Links the forces of ``FORCE_BODIES`` act on (at their centre of mass).
 FORCE_LINKS = ("pelvis", "thigh_l", "thigh_r", "shank_l", "shank_r")
-FEET = ("left", "right")
 FOOT_LINKS = ("foot_l", "foot_r")
 SENSORS = ("front_left", "front_right", "back_left", "back_right")
 ARROW_M_PER_N = 0.002

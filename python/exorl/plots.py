@@ -16,12 +16,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from exorl.config import REWARD_TERMS  # noqa: E402
+from exorl._core import FALL_REASONS  # noqa: E402
+from exorl.config import FORCE_BODIES, REWARD_TERMS  # noqa: E402
 
 if TYPE_CHECKING:
     from exorl.evaluate import Rollout
 
-FORCE_BODIES = ("hip", "femur_l", "femur_r", "tibia_l", "tibia_r")
 DPI = 110
 
 
@@ -197,9 +197,32 @@ def reward_statistics(r: "Rollout", path: Path) -> Path:
     return _save(fig, path)
 
 
+def falls(r: "Rollout", path: Path) -> Path:
+    """Every env's randomization draw, the fallen ones marked by their fall reason: friction
+    against the weakest motor's strength, and observation latency against total mass."""
+    d = r.draws
+    weakest = d["strength"].min(1)
+    panels = ((d["friction"], weakest, "friction coefficient", "weakest motor strength (x limit)"),
+              (d["latency"] * 1000.0, d["total_mass"], "observation latency (ms)", "total mass (kg)"))
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5))
+    for ax, (x, y, xl, yl) in zip(axes, panels):
+        ok = ~r.fell
+        ax.scatter(x[ok], y[ok], s=10, c="0.75", label=f"no fall ({int(ok.sum())})")
+        for code, name in enumerate(FALL_REASONS):
+            hit = r.fell & (r.fall_reason == code)
+            if code and hit.any():
+                ax.scatter(x[hit], y[hit], s=36, marker="x", label=f"{name} ({int(hit.sum())})")
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"Falls in the randomization space: {int(r.fell.sum())} of {len(r.fell)} environments")
+    return _save(fig, path)
+
+
 #: Files written by ``write_all``, in order.
 FIGURES = ("joints_first_cycle.png", "cop.png", "reward_terms_actions.png", "perturbation_forces.png",
-           "strap_forces.png", "reward_statistics.png")
+           "strap_forces.png", "reward_statistics.png", "falls.png")
 
 
 def write_all(r: "Rollout", summary: dict[str, Any], joints: list[str], out: Path) -> list[Path]:
@@ -212,4 +235,5 @@ def write_all(r: "Rollout", summary: dict[str, Any], joints: list[str], out: Pat
         perturbation_forces(r, out / FIGURES[3]),
         strap_forces(r, out / FIGURES[4]),
         reward_statistics(r, out / FIGURES[5]),
+        falls(r, out / FIGURES[6]),
     ]

@@ -58,6 +58,11 @@ pub enum FallReason {
     BodyContact = 6,
 }
 
+impl FallReason {
+    /// Snake-case names indexed by the reason's code (the `fall_reason` info field).
+    pub const NAMES: [&'static str; 7] = ["none", "non_finite", "height", "tilt", "foot_lift", "foot_slide", "body_contact"];
+}
+
 /// Everything one control step reports besides the observation.
 #[derive(Clone, Debug, Default)]
 pub struct StepInfo {

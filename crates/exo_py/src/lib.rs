@@ -8,7 +8,7 @@ mod errors;
 use errors::{to_pyerr, ConfigError, ExorlError, SimulationError, UrdfError};
 use exo_core::batch::{load_model, BatchEnv};
 use exo_core::config::{EnvConfig, PRESETS_TOML};
-use exo_core::env::OBS_DIM;
+use exo_core::env::{FallReason, OBS_DIM};
 use exo_core::human::HumanModel;
 use exo_core::names::{JOINTS, NUM_JOINTS};
 use numpy::ndarray::IxDyn;
@@ -245,5 +245,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", py.get_type::<ConfigError>())?;
     m.add("SimulationError", py.get_type::<SimulationError>())?;
     m.add("OBS_DIM", OBS_DIM)?;
+    m.add("FALL_REASONS", FallReason::NAMES.to_vec())?;
     Ok(())
 }
