@@ -38,7 +38,7 @@ from exorl.config import FEET, FORCE_BODIES, REWARD_TERMS
 from exorl.policy_io import RUN_CONFIG, EvaluationError, check_interface, interface_overrides, load_for_env
 
 CONTROLLERS = ("policy", "pd-reference")
-#: Per-episode randomization draws kept from the info of the first step.
+#: Per-episode randomization draws kept from the reset's info.
 DRAWS = ("friction", "latency", "strength", "total_mass")
 
 
@@ -118,14 +118,14 @@ def collect(env: exorl.SquatVecEnv, act: Callable[[np.ndarray], np.ndarray], see
             steps_per_cycle: int, control_hz: float, progress: bool = True) -> Rollout:
     """Run every env of ``env`` through one episode with ``act`` (obs (N, D) -> actions (N, A))."""
     n, steps = env.num_envs, env.episode_steps
-    obs, _ = env.reset(seed=seed)
+    obs, reset_info = env.reset(seed=seed)
+    draws = {k: np.array(reset_info[k]) for k in DRAWS}
     rec: dict[str, list[np.ndarray]] = {k: [] for k in (*Rollout.RECORDED, "alive", "reward", "action")}
     env0: dict[str, list[np.ndarray]] = {}
     active = np.ones(n, dtype=bool)
     fell = np.zeros(n, dtype=bool)
     length = np.zeros(n, dtype=np.int64)
     fall_reason = np.zeros(n, dtype=np.int64)
-    draws: dict[str, np.ndarray] = {}
     poses_prev = env.link_poses(0)
     low, high = env.single_action_space.low, env.single_action_space.high
     bar = tqdm(total=steps, unit="step", desc="evaluate", dynamic_ncols=True, disable=not progress)
@@ -133,8 +133,6 @@ def collect(env: exorl.SquatVecEnv, act: Callable[[np.ndarray], np.ndarray], see
         action = np.clip(act(obs), low, high).astype(np.float32)
         obs, reward, terminated, truncated, info = env.step(action)
         done = terminated | truncated
-        if not draws:
-            draws = {k: np.array(info[k]) for k in DRAWS}
         rec["alive"].append(active.copy())
         rec["reward"].append(reward)
         rec["action"].append(action)
@@ -161,7 +159,8 @@ def collect(env: exorl.SquatVecEnv, act: Callable[[np.ndarray], np.ndarray], see
             break
     bar.close()
     arrays = {k: np.stack(v) for k, v in rec.items()}
-    return Rollout(**arrays, fell=fell, length=length, fall_reason=fall_reason, draws=draws, env0={k: np.stack(v) for k, v in env0.items()},
+    return Rollout(**arrays, fell=fell, length=length, fall_reason=fall_reason, draws=draws,
+                   env0={k: np.stack(v) for k, v in env0.items()},
                    steps_per_cycle=steps_per_cycle, control_hz=control_hz, episode_steps=steps)
 
 

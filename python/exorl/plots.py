@@ -204,9 +204,9 @@ def falls(r: "Rollout", path: Path) -> Path:
     weakest = d["strength"].min(1)
     panels = ((d["friction"], weakest, "friction coefficient", "weakest motor strength (x limit)"),
               (d["latency"] * 1000.0, d["total_mass"], "observation latency (ms)", "total mass (kg)"))
+    ok = ~r.fell
     fig, axes = plt.subplots(1, 2, figsize=(13, 5))
     for ax, (x, y, xl, yl) in zip(axes, panels):
-        ok = ~r.fell
         ax.scatter(x[ok], y[ok], s=10, c="0.75", label=f"no fall ({int(ok.sum())})")
         for code, name in enumerate(FALL_REASONS):
             hit = r.fell & (r.fall_reason == code)
