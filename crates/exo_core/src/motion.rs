@@ -9,8 +9,11 @@ use rapier3d::na::{Isometry3, Vector3};
 use serde::Deserialize;
 
 /// The motions compiled into the crate, by name.
-pub const BUILTIN: [(&str, &str); 2] =
-    [("squat", include_str!("../motions/squat.toml")), ("stand", include_str!("../motions/stand.toml"))];
+pub const BUILTIN: [(&str, &str); 3] = [
+    ("squat", include_str!("../motions/squat.toml")),
+    ("squat_carry", include_str!("../motions/squat_carry.toml")),
+    ("stand", include_str!("../motions/stand.toml")),
+];
 
 /// A periodic joint-space motion given by keyframes.
 #[derive(Clone, Debug, Deserialize)]
@@ -160,17 +163,38 @@ mod tests {
     use crate::test_model;
 
     #[test]
-    fn squat_keeps_com_over_the_feet() {
+    fn squats_keep_com_over_the_feet() {
         let m = test_model();
-        let motion = Motion::builtin("squat").unwrap();
-        // Sample finely (900 Hz) and check the CoM against the foot centres (at x = 0 by construction).
-        let table = RefTable::new(&m, &motion, 900.0);
-        let worst = table.states.iter().map(|s| s.com.x.abs()).fold(0.0, f64::max);
-        let lowest = table.states.iter().map(|s| s.root.translation.z).fold(f64::INFINITY, f64::min);
-        assert!(worst < 0.02, "CoM drifts {worst} m from the foot centre");
-        assert!(lowest < 0.75, "the squat only lowers the pelvis to {lowest} m");
-        let knee = table.states.iter().map(|s| s.q[1]).fold(0.0, f64::max);
-        assert!((knee - 1.5708).abs() < 0.01, "bottom knee angle {knee}");
+        for name in ["squat", "squat_carry"] {
+            let motion = Motion::builtin(name).unwrap();
+            // Sample finely (900 Hz) and check the CoM against the foot centres (at x = 0 by construction).
+            let table = RefTable::new(&m, &motion, 900.0);
+            let worst = table.states.iter().map(|s| s.com.x.abs()).fold(0.0, f64::max);
+            let lowest = table.states.iter().map(|s| s.root.translation.z).fold(f64::INFINITY, f64::min);
+            assert!(worst < 0.02, "{name}: CoM drifts {worst} m from the foot centre");
+            assert!(lowest < 0.75, "{name} only lowers the pelvis to {lowest} m");
+            let knee = table.states.iter().map(|s| s.q[1]).fold(0.0, f64::max);
+            assert!((knee - 1.5708).abs() < 0.01, "{name}: bottom knee angle {knee}");
+        }
+    }
+
+    /// Mean upward pelvis acceleration over the last 0.25 s of a motion's descent, m/s²: the pelvis
+    /// speed 0.25 s before its lowest point over 0.25 s (central differences at 900 Hz).
+    fn braking(name: &str) -> f64 {
+        let table = RefTable::new(&test_model(), &Motion::builtin(name).unwrap(), 900.0);
+        let z: Vec<f64> = table.states.iter().map(|s| s.root.translation.z).collect();
+        let bottom = (0..z.len()).min_by(|&a, &b| z[a].total_cmp(&z[b])).unwrap();
+        let k = bottom - 225;
+        -(z[k + 1] - z[k - 1]) * 450.0 / 0.25
+    }
+
+    #[test]
+    fn carry_squat_brakes_gently_at_the_bottom() {
+        // A half cosine of 0.257 m over 1.5 s moves at 0.135 m/s 0.25 s before the bottom: 0.54 m/s^2
+        // of braking. `squat`'s spline brakes its descent 2.6 times harder (1.4 m/s^2).
+        let (carry, squat) = (braking("squat_carry"), braking("squat"));
+        assert!((carry - 0.54).abs() < 0.05, "squat_carry brakes at {carry} m/s^2");
+        assert!(squat > 1.2, "squat brakes at {squat} m/s^2");
     }
 
     #[test]
