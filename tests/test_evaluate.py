@@ -173,6 +173,26 @@ def test_other_env_config_fails_naming_the_key(checkpoint: Path, tmp_path: Path,
     assert "human.enabled" in err and "trained with False" in err
 
 
+def test_policy_is_evaluated_on_its_training_motion(checkpoint: Path, tmp_path: Path) -> None:
+    # The same weights in a run folder that says it trained on `stand`: evaluate squats it only
+    # when told to (`--motion`), and its knee peaks at about half the squat's (8 against 15 N·m,
+    # the standing peak being the first steps' settling).
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / checkpoint.name).write_bytes(checkpoint.read_bytes())
+    write_run_config(run, "case1", TRAIN_ENV | {"motion": "stand"})
+    knee = {}
+    for motion in (None, "squat"):
+        out = tmp_path / str(motion)
+        argv = ["evaluate", "--checkpoint", str(run / checkpoint.name), "--envs", "1", "--cycles", "1",
+                "--randomization", "none", "--out", str(out), "--no-progress", "--no-mcap", "--no-figures"]
+        assert cli.main(argv + (["--motion", motion] if motion else [])) == 0
+        s = json.loads((out / "summary.json").read_text())
+        assert s["overrides"]["motion"] == (motion or "stand")
+        knee[motion] = s["peak_abs_torque"]["overall"]["max"]["knee_l"]
+    assert knee[None] < 0.6 * knee["squat"], knee
+
+
 def test_in_region_counts_an_unloaded_foot_as_outside() -> None:
     region = {"lateral": 0.07, "forward": 0.11}
     cop = np.array([[[0.034, -0.054], [0.036, 0.0]], [[0.0, 0.0], [0.0, 0.056]]])

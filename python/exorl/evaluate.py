@@ -35,7 +35,7 @@ from tqdm import tqdm
 import exorl
 from exorl._core import FALL_REASONS
 from exorl.config import FEET, FORCE_BODIES, REWARD_TERMS
-from exorl.policy_io import RUN_CONFIG, EvaluationError, check_interface, interface_overrides, load_for_env
+from exorl.policy_io import RUN_CONFIG, EvaluationError, check_interface, flat, interface_overrides, load_for_env
 
 CONTROLLERS = ("policy", "pd-reference")
 #: Per-episode randomization draws kept from the reset's info.
@@ -54,7 +54,8 @@ class EvaluateOptions:
     randomization: str = field(default="test", metadata={"help": "dynamics randomization ranges: none | train | test"})
     perturbation_scale: float | None = field(default=None, metadata={"help": "scale of the perturbation forces (1.75 = robustness test); default: the preset's"})
     cycles: int = field(default=3, metadata={"help": "squat cycles per episode"})
-    motion: str | None = field(default=None, metadata={"help": "reference motion; default: the preset's"})
+    motion: str | None = field(default=None, metadata={
+        "help": "reference motion; default: the policy's training motion when its run metadata says, else the preset's"})
     seed: int = field(default=0, metadata={"help": "seed of the environments' randomization and perturbations"})
     threads: int = field(default=0, metadata={"help": "threads of the batched env (0: all cores)"})
     mcap: bool = field(default=True, metadata={"help": "write rollout.mcap of environment 0"})
@@ -250,9 +251,12 @@ def _falls(r: Rollout, joints: list[str]) -> dict[str, Any]:
     }
 
 
-def env_overrides(opts: EvaluateOptions, iface: dict[str, Any]) -> dict[str, Any]:
-    """The evaluation env's overrides: the policy's interface (``iface``), then the conditions."""
+def env_overrides(opts: EvaluateOptions, iface: dict[str, Any], motion: str | None = None) -> dict[str, Any]:
+    """The evaluation env's overrides: the policy's interface (``iface``) and training ``motion``
+    (when known), then the conditions (``opts.motion`` over ``motion``)."""
     overrides: dict[str, Any] = dict(iface)
+    if motion is not None:
+        overrides["motion"] = motion
     overrides |= {"randomization": opts.randomization, "episode_cycles": opts.cycles, "rsi": False,
                   "num_threads": opts.threads}
     if opts.perturbation_scale is not None:
@@ -275,16 +279,19 @@ def run(opts: EvaluateOptions) -> int:
     policy = None
     config = opts.config or "case1"
     iface: dict[str, Any] = {}
+    motion = None
     if opts.controller == "policy":
         policy = load_for_env(opts.checkpoint, int(info["obs_dim"]), int(info["action_dim"]))
         config = opts.config or policy.training.config or "case1"
         iface = interface_overrides(policy.training)
-        if policy.training.resolved is None:
+        if policy.training.resolved is not None:
+            motion = flat(policy.training.resolved).get("motion.name")
+        else:
             print(f"exorl evaluate: warning: {opts.checkpoint} says nothing of its training env (no run "
                   f"metadata, no {RUN_CONFIG} beside it); using {config}'s action settings"
                   + (f" with its PPO config's {iface}" if iface else ""),
                   file=sys.stderr)
-    overrides = env_overrides(opts, iface)
+    overrides = env_overrides(opts, iface, motion)
     resolved = exorl.resolve_config(config, **overrides)
     if policy is not None:
         check_interface(opts.checkpoint, policy.training, resolved)
