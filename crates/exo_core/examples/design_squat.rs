@@ -11,10 +11,9 @@
 //! Each row's comment gives the pelvis height and the static joint torques per leg that hold the
 //! pose with the human strapped in (Case 3's load), the CoP under the whole CoM.
 
-use exo_core::human::HumanModel;
+use exo_core::human::{followed_angle, HumanModel};
 use exo_core::kinematics::{grounded_root, link_poses, origin_iso};
 use exo_core::model::Link;
-use exo_core::names::{HUMAN_FOLLOWS, JOINTS};
 use exo_core::Model;
 use rapier3d::na::{Isometry3, Point3, UnitQuaternion, Unit, Vector3};
 
@@ -30,9 +29,8 @@ fn pose(hip: f64, knee: f64, ankle: f64) -> [f64; 8] {
 fn human_poses(h: &HumanModel, root: &Isometry3<f64>, q: &[f64; 8]) -> Vec<Isometry3<f64>> {
     let mut poses = vec![*root; h.links.len()];
     for j in &h.joints {
-        let angle = HUMAN_FOLLOWS.iter().find(|(n, _)| *n == j.name).map_or(0.0, |(_, e)| q[JOINTS.iter().position(|n| n == e).unwrap()]);
         let axis = Unit::new_normalize(Vector3::new(j.axis[0], j.axis[1], j.axis[2]));
-        poses[j.child] = poses[j.parent] * origin_iso(&j.origin) * UnitQuaternion::from_axis_angle(&axis, angle);
+        poses[j.child] = poses[j.parent] * origin_iso(&j.origin) * UnitQuaternion::from_axis_angle(&axis, followed_angle(&j.name, q));
     }
     poses
 }

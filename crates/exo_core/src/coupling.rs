@@ -9,10 +9,10 @@
 //! springs are explicit forces, within explicit stability (dt·sqrt(k/m) < 0.5 for the clamp).
 
 use crate::error::{ExoError, Result};
-use crate::human::{spring_force, strap_anchors, HumanModel};
+use crate::human::{followed_angle, spring_force, strap_anchors, HumanModel};
 use crate::kinematics::origin_iso;
 use crate::model::{JointKind, Model};
-use crate::names::{FEET, HUMAN_FEET, HUMAN_FOLLOWS, HUMAN_SHANKS, HUMAN_THIGHS, JOINTS, NUM_JOINTS, SHANKS, THIGHS};
+use crate::names::{FEET, HUMAN_FEET, HUMAN_SHANKS, HUMAN_THIGHS, NUM_JOINTS, SHANKS, THIGHS};
 use crate::world::{mass_props, na_vec, pose, to_iso, urdf_joint, vec3, HumanParams};
 use rapier3d::na::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
@@ -84,7 +84,7 @@ impl HumanCoupling {
                 let link = mb.links().position(|l| l.rigid_body_handle() == bodies[j.child]).expect("human link");
                 let dof = mb.link(link).expect("link").assembly_id();
                 let k = HumanModel::stiffness(&hp.cfg, &j.name) as Real;
-                let follow = HUMAN_FOLLOWS.iter().find(|(n, _)| *n == j.name).map_or(0.0, |(_, e)| q[JOINTS.iter().position(|n| n == e).expect("exo joint")]);
+                let follow = followed_angle(&j.name, q);
                 // Revolute: one DoF (spatial axis 3); spherical: three (axes 3..6), about the joint frame's axes.
                 for a in 0..j.kind.dof() {
                     mb.link_mut(link).expect("link").joint.set_spring(3 + a, k, 0.0);

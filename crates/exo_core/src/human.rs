@@ -5,7 +5,7 @@
 use crate::config::HumanConfig;
 use crate::error::{ExoError, Result};
 use crate::model::{parse_tree, Joint, JointKind, Link};
-use crate::names::{HUMAN_FEET, HUMAN_FOLLOWS, HUMAN_PELVIS, HUMAN_SHANKS, HUMAN_THIGHS};
+use crate::names::{HUMAN_FEET, HUMAN_FOLLOWS, HUMAN_PELVIS, HUMAN_SHANKS, HUMAN_THIGHS, JOINTS, NUM_JOINTS};
 use rapier3d::na::Vector3;
 use std::path::{Path, PathBuf};
 
@@ -72,6 +72,12 @@ impl HumanModel {
             cfg.ankle_stiffness
         }
     }
+}
+
+/// The angle (rad) that human joint `joint` takes from the exoskeleton's joint angles `q`: its
+/// [`HUMAN_FOLLOWS`] partner's, or 0 for a joint that follows none.
+pub fn followed_angle(joint: &str, q: &[f64; NUM_JOINTS]) -> f64 {
+    HUMAN_FOLLOWS.iter().find(|(n, _)| *n == joint).map_or(0.0, |(_, e)| q[JOINTS.iter().position(|n| n == e).expect("exo joint")])
 }
 
 /// Force of a linear spring-damper of zero rest length on its human anchor, N (the exoskeleton
