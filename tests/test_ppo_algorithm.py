@@ -67,7 +67,7 @@ def test_update_follows_the_advantage_and_reports_stats():
     obs = s.obs.flatten(0, 1)
     before = model.act_deterministic(obs).detach()
     stats = ppo.update(s, progress=0.0)
-    assert set(stats) == {"policy_loss", "value_loss", "entropy", "approx_kl", "clip_fraction",
+    assert set(stats) == {"policy_loss", "value_loss", "entropy", "approx_kl", "clip_fraction", "mirror_loss",
                           "learning_rate", "action_std"}
     assert stats["learning_rate"] == 1e-2 and stats["approx_kl"] > 0.0
     # rewards were (a - mean): the mean action must move up on average

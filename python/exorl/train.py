@@ -35,7 +35,7 @@ from exorl.policy_io import flat
 #: Columns of ``curve.csv``, one row every ``--curve-every`` updates (and after the last one).
 CURVE_COLUMNS = ("update", "samples", "wall_s", "samples_per_s", "return", "length", "fall_rate",
                  "reward_per_step", "reward_cop", "sample_fraction", "learning_rate", "action_std",
-                 "approx_kl")
+                 "approx_kl", "mirror_loss")
 
 #: Env config tables that change what the policy's outputs mean: a run cannot resume across them.
 FIXED_ON_RESUME = ("action.",)
@@ -229,7 +229,7 @@ class CurveWriter:
                f"{get('episode/return'):.2f}", f"{get('episode/length'):.1f}", f"{get('episode/fall_rate'):.3f}",
                f"{get('reward/total'):.4f}", f"{get('reward/cop'):.4f}", f"{get('time/sample_fraction'):.4f}",
                f"{get('policy/learning_rate'):.3g}", f"{get('policy/action_std'):.4f}",
-               f"{get('policy/approx_kl'):.4g}"]
+               f"{get('policy/approx_kl'):.4g}", f"{get('losses/mirror'):.4g}"]
         with open(self.path, "a", newline="") as f:
             csv.writer(f).writerow(row)
 

@@ -12,13 +12,14 @@
 //! | `[102, 150)` | p̂[t+1] .. p̂[t+6]: reference joint angles at the next six control steps (8 each, rad) |
 //!
 //! p, v and c are sensed `latency` seconds before the control step (rounded to physics steps).
+//! [`observation_mirror`] maps an observation to that of the left-right mirror image.
 
 use crate::config::{ActionMode, EnvConfig};
 use crate::control::{interpolate, LowPass, PdGains};
 use crate::error::Result;
 use crate::model::Model;
 use crate::motion::RefTable;
-use crate::names::{NUM_FEET, NUM_JOINTS, PERTURBED, SENSORS_PER_FOOT};
+use crate::names::{MIRRORED_JOINT, NUM_FEET, NUM_JOINTS, PERTURBED, SENSORS_PER_FOOT};
 use crate::perturb::{Perturbation, NUM_PERTURBED};
 use crate::randomize::Sample;
 use crate::reward::{self, Errors};
@@ -33,6 +34,41 @@ use std::sync::Arc;
 const FRAME: usize = 26;
 /// Observation size.
 pub const OBS_DIM: usize = 3 * 11 + 3 * 11 + 3 * 4 + 3 * NUM_JOINTS + 6 * NUM_JOINTS;
+/// The observation of the left-right mirror image (reflection in the pelvis's sagittal x-z plane)
+/// as `mirrored[i] = sign[i] * obs[index[i]]`: the legs' joints swap (angles, velocities, actions
+/// and reference angles keep their sign, see [`MIRRORED_JOINT`]); the lateral gravity component
+/// and the roll and yaw rates (a pseudovector's) change sign; the feet's CoPs swap, lateral offset negated.
+pub fn observation_mirror() -> ([usize; OBS_DIM], [f32; OBS_DIM]) {
+    let mut index = [0; OBS_DIM];
+    let mut sign = [1.0; OBS_DIM];
+    let joints = |index: &mut [usize; OBS_DIM], start: usize| {
+        for (j, &m) in MIRRORED_JOINT.iter().enumerate() {
+            index[start + j] = start + m;
+        }
+    };
+    for k in 0..3 {
+        let (p, v, c) = (11 * k, 33 + 11 * k, 66 + 4 * k);
+        joints(&mut index, p);
+        joints(&mut index, v);
+        for i in 0..3 {
+            index[p + 8 + i] = p + 8 + i;
+            index[v + 8 + i] = v + 8 + i;
+        }
+        sign[p + 9] = -1.0; // gravity's lateral (y) component
+        sign[v + 8] = -1.0; // roll rate
+        sign[v + 10] = -1.0; // yaw rate
+        for (f, m) in [(0, 1), (1, 0)] {
+            index[c + 2 * f] = c + 2 * m;
+            index[c + 2 * f + 1] = c + 2 * m + 1;
+            sign[c + 2 * f] = -1.0;
+        }
+    }
+    for start in (78..OBS_DIM).step_by(NUM_JOINTS) {
+        joints(&mut index, start);
+    }
+    (index, sign)
+}
+
 /// Frames kept for delayed observations (latency up to 4 control steps).
 const RING: usize = 8;
 

@@ -11,6 +11,10 @@ pub const SENSORS_PER_FOOT: usize = 4;
 pub const JOINTS: [&str; NUM_JOINTS] =
     ["hip_l", "knee_l", "ankle_dp_l", "ankle_ie_l", "hip_r", "knee_r", "ankle_dp_r", "ankle_ie_r"];
 
+/// `MIRRORED_JOINT[j]`: the joint that `j` becomes in the left-right mirror image (the other leg's
+/// same joint). The URDF mirrors the right leg's axes, so a mirrored angle keeps its sign.
+pub const MIRRORED_JOINT: [usize; NUM_JOINTS] = [4, 5, 6, 7, 0, 1, 2, 3];
+
 /// The floating root link (waist structure).
 pub const PELVIS: &str = "pelvis";
 /// Thighs (perturbation and strap attachment), left then right.

@@ -72,3 +72,44 @@ fn pd_tracking_of_the_squat_stays_up_without_randomization() {
     println!("pd-reference squat: return {total:.1} over 360 steps, lowest pelvis {min_height:.3} m");
     assert!(min_height < 0.75, "the squat did not go down");
 }
+
+#[test]
+fn mirrored_actions_give_mirrored_observations() {
+    // Two identical envs; the second gets the mirror image of the first's lopsided actions (left
+    // hip swing and inversion offset). Its observations must be the mirror image of the first's:
+    // to solver precision for angles, gravity, CoPs, actions and reference; the velocities carry
+    // the contacts' chatter, so they are held to the mean difference.
+    let mut b = batch(r#"{"randomization": "none", "action_mode": "residual", "rsi": false}"#, 2, 5);
+    let (index, sign) = exo_core::env::observation_mirror();
+    let mirror = |o: &[f32]| -> Vec<f32> { (0..OBS_DIM).map(|i| sign[i] * o[index[i]]).collect() };
+    let ramp: Vec<f32> = (0..OBS_DIM).map(|i| i as f32).collect();
+    assert_eq!(mirror(&mirror(&ramp)), ramp, "the mirror is not an involution");
+    let velocities = 33..66;
+    const STEPS: usize = 75; // the descent and the bottom: later the lopsided feet tip onto their heels
+    let mut obs = vec![0.0f32; 2 * OBS_DIM];
+    let (mut gap, mut asym, mut v_gap, mut v_asym) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
+    for t in 0..STEPS {
+        let mut a = [0.0f32; 8];
+        a[0] = 0.3 * (t as f32 * 0.2).sin(); // hip_l: up to 0.06 rad
+        a[3] = 0.5; // ankle_ie_l: 0.01 rad of inversion
+        let m: Vec<f32> = (0..8).map(|j| a[exo_core::names::MIRRORED_JOINT[j]]).collect();
+        b.step(&[a.to_vec(), m].concat()).unwrap();
+        b.write_obs(&mut obs);
+        let (o0, o1) = obs.split_at(OBS_DIM);
+        let m0 = mirror(o0);
+        for i in 0..OBS_DIM {
+            let (g, d) = ((m0[i] - o1[i]).abs(), (m0[i] - o0[i]).abs());
+            if velocities.contains(&i) {
+                v_gap += g;
+                v_asym += d;
+            } else if !(78..102).contains(&i) {
+                gap = gap.max(g);
+                asym = asym.max(d);
+            }
+        }
+    }
+    println!("mirror: angles, gravity, CoP: largest |M(o) - o_mirrored| {gap:.1e} against largest |M(o) - o| {asym:.1e}; \
+              velocities: mean gap {:.1e} against mean asymmetry {:.1e}", v_gap / (STEPS * 33) as f32, v_asym / (STEPS * 33) as f32);
+    assert!(asym > 0.02, "the lopsided actions did not make the state lopsided");
+    assert!(gap < 0.1 * asym && v_gap < 0.5 * v_asym, "mirrored actions did not mirror the state");
+}

@@ -8,9 +8,9 @@ mod errors;
 use errors::{to_pyerr, ConfigError, ExorlError, SimulationError, UrdfError};
 use exo_core::batch::{load_model, BatchEnv};
 use exo_core::config::{EnvConfig, PRESETS_TOML};
-use exo_core::env::{FallReason, OBS_DIM};
+use exo_core::env::{observation_mirror, FallReason, OBS_DIM};
 use exo_core::human::HumanModel;
-use exo_core::names::{JOINTS, NUM_JOINTS};
+use exo_core::names::{JOINTS, MIRRORED_JOINT, NUM_JOINTS};
 use numpy::ndarray::IxDyn;
 use numpy::prelude::*;
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyReadonlyArray2};
@@ -246,5 +246,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationError", py.get_type::<SimulationError>())?;
     m.add("OBS_DIM", OBS_DIM)?;
     m.add("FALL_REASONS", FallReason::NAMES.to_vec())?;
+    let (index, sign) = observation_mirror();
+    m.add("OBS_MIRROR_INDEX", index.to_vec())?;
+    m.add("OBS_MIRROR_SIGN", sign.to_vec())?;
+    m.add("MIRRORED_JOINT", MIRRORED_JOINT.to_vec())?;
     Ok(())
 }

@@ -11,6 +11,7 @@ from torch import nn
 from .config import PPOConfig
 from .models import ActorCritic
 from .storage import RolloutStorage
+from .symmetry import Mirror
 
 
 def surrogate_loss(log_probs: torch.Tensor, old_log_probs: torch.Tensor, advantages: torch.Tensor,
@@ -51,11 +52,15 @@ class PPO:
     Args:
         model: the actor-critic to train.
         cfg: hyper-parameters (clip, coefficients, learning-rate schedule, ...).
+        mirror: the observation and action mirror; needed when ``cfg.symmetry_coef`` > 0.
     """
 
-    def __init__(self, model: ActorCritic, cfg: PPOConfig) -> None:
+    def __init__(self, model: ActorCritic, cfg: PPOConfig, mirror: Mirror | None = None) -> None:
+        if cfg.symmetry_coef > 0.0 and mirror is None:
+            raise ValueError("symmetry_coef > 0 needs a Mirror of the observations and actions")
         self.model = model
         self.cfg = cfg
+        self.mirror = mirror if cfg.symmetry_coef > 0.0 else None
         actor = [*model.actor.parameters(), model.log_std]
         critic = list(model.critic.parameters())
         # Two parameter groups: the policy's (group 0, the schedule's ``learning_rate``) and the
@@ -99,7 +104,8 @@ class PPO:
 
         Returns:
             Means over minibatches of ``policy_loss``, ``value_loss``, ``entropy``, ``approx_kl``,
-            ``clip_fraction``; the final ``learning_rate``; the mean ``action_std``.
+            ``clip_fraction`` and ``mirror_loss`` (0 without the mirror); the final
+            ``learning_rate``; the mean ``action_std``.
         """
         cfg = self.cfg
         if cfg.lr_schedule == "linear":
@@ -107,7 +113,7 @@ class PPO:
             policy["lr"] = cfg.learning_rate * (1.0 - progress)
             critic["lr"] = self.critic_learning_rate_start * (1.0 - progress)
         value_clip = cfg.clip_range if cfg.clip_value_loss else None
-        sums = dict.fromkeys(("policy_loss", "value_loss", "entropy", "approx_kl", "clip_fraction"), 0.0)
+        sums = dict.fromkeys(("policy_loss", "value_loss", "entropy", "approx_kl", "clip_fraction", "mirror_loss"), 0.0)
         n = 0
         for batch in storage.minibatches(cfg.num_minibatches, cfg.num_epochs):
             log_probs, entropy, values = self.model.evaluate(batch.obs, batch.actions)
@@ -122,6 +128,10 @@ class PPO:
             v_loss = value_loss(values, batch.values, batch.returns, value_clip)
             entropy = entropy.mean()
             loss = pg_loss + cfg.value_coef * v_loss - cfg.entropy_coef * entropy
+            mirror_loss = torch.zeros(())
+            if self.mirror is not None:
+                mirror_loss = self.mirror.loss(self.model, batch.obs)
+                loss = loss + cfg.symmetry_coef * mirror_loss
 
             self.optimizer.zero_grad(set_to_none=True)
             loss.backward()
@@ -131,7 +141,7 @@ class PPO:
 
             for key, value in (("policy_loss", pg_loss.item()), ("value_loss", v_loss.item()),
                                ("entropy", entropy.item()), ("approx_kl", kl),
-                               ("clip_fraction", clip_fraction.item())):
+                               ("clip_fraction", clip_fraction.item()), ("mirror_loss", mirror_loss.item())):
                 sums[key] += value
             n += 1
         stats = {k: v / n for k, v in sums.items()}

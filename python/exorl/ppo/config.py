@@ -57,6 +57,9 @@ class PPOConfig:
     """Lower bound of the "adaptive" learning rate."""
     max_lr: float = 1e-2
     """Upper bound of the "adaptive" learning rate."""
+    symmetry_coef: float = 0.0
+    """Weight of the mirror loss (``ppo.symmetry``): the KL divergence of the policy from its
+    left-right mirror image; 0 = off (the paper's PPO)."""
     normalize_advantage: bool = True
     """Standardise advantages within each minibatch."""
     init_log_std: float = 0.0

@@ -27,6 +27,7 @@ from .config import PPOConfig
 from .models import ActorCritic
 from .normalizer import ObsNormalizer
 from .storage import RolloutStorage
+from .symmetry import Mirror
 
 REWARD_TERMS = ("p", "v", "e", "root", "com", "cop", "torque")
 """Names of the columns of ``infos["reward_terms"]`` (N, 7), logged as ``reward/<name>``."""
@@ -142,7 +143,8 @@ class OnPolicyRunner:
         self.model = ActorCritic(self.obs_dim, self.action_dim, cfg.actor_hidden, cfg.critic_hidden,
                                  cfg.init_log_std, cfg.actor_output_gain).to(self.device)
         self.normalizer = ObsNormalizer(self.obs_dim, clip=cfg.obs_clip).to(self.device)
-        self.ppo = PPO(self.model, cfg)
+        mirror = Mirror(self.normalizer, self.device) if cfg.symmetry_coef > 0.0 else None
+        self.ppo = PPO(self.model, cfg, mirror)
         self.storage = RolloutStorage(cfg.num_steps, cfg.num_envs, self.obs_dim, self.action_dim, self.device)
         self.episodes = EpisodeTracker(cfg.num_envs)
         self.global_step = 0
@@ -304,7 +306,7 @@ class OnPolicyRunner:
         episodes = self.episodes.stats()
         scalars = {
             "losses/policy": stats["policy_loss"], "losses/value": stats["value_loss"],
-            "losses/entropy": stats["entropy"], "policy/approx_kl": stats["approx_kl"],
+            "losses/entropy": stats["entropy"], "losses/mirror": stats["mirror_loss"], "policy/approx_kl": stats["approx_kl"],
             "policy/clip_fraction": stats["clip_fraction"], "policy/learning_rate": stats["learning_rate"],
             "policy/action_std": stats["action_std"], "perf/samples_per_s": sps,
             "time/sample_s": sample_s, "time/update_s": update_s, "time/sample_fraction": self.sample_fraction,
