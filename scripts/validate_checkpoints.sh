@@ -4,12 +4,12 @@
 # with validation seed 7 (never the test seed 2024 of the success test), 100 envs, 3 cycles; later
 # evaluate options override these. Prints one row per controller: fall rate, the CoP-in-S fraction
 # of both feet, the mean reward and the largest joint torque over all envs; the validation folders
-# land in RUN/validation/.
-# usage: scripts/validate_checkpoints.sh RUN [EVERY [evaluate options...]]
+# land in RUN/validation/ (or $VALIDATION_OUT).
+# usage: [VALIDATION_OUT=DIR] scripts/validate_checkpoints.sh RUN [EVERY [evaluate options...]]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 run=$1; every=${2:-1}; shift $(( $# < 2 ? $# : 2 ))
-out=$run/validation
+out=${VALIDATION_OUT:-$run/validation}
 mkdir -p "$out"
 common=(--envs 100 --randomization train --cycles 3 --seed 7 --no-figures --no-mcap --no-progress "$@")
 row() {
