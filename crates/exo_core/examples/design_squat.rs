@@ -4,7 +4,7 @@
 //!
 //! Run: `cargo run --release -p exo_core --example design_squat -- [LEAN_PER_KNEE] [--smooth] [--human]`
 //! - `0.40` alone gives `motions/squat.toml`: keyframes at fixed knee angles, 0.5 s apart;
-//! - `0.50 --smooth` gives `motions/squat_carry.toml`: keyframes every 0.125 s with the pelvis
+//! - `0.60 --smooth` gives `motions/squat_carry.toml`: keyframes every 0.125 s with the pelvis
 //!   height on a half cosine over the 1.5 s descent and the 1.5 s rise;
 //! - `--human` balances the exoskeleton and the bundled human together instead of the exoskeleton alone.
 //!
