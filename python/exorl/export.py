@@ -77,7 +77,7 @@ def build_graph(policy: LoadedPolicy, low: np.ndarray, high: np.ndarray) -> onnx
     norm, actor = policy.normalizer, policy.model.actor
     d = policy.model.obs_dim
     mean = norm.mean.to(torch.float32).numpy()
-    std = (norm.var + norm.eps).sqrt().to(torch.float32).numpy()
+    std = norm.std.to(torch.float32).numpy()
     inits = [numpy_helper.from_array(mean, "obs_mean"), numpy_helper.from_array(std, "obs_std"),
              numpy_helper.from_array(np.array(-norm.clip, np.float32), "obs_clip_low"),
              numpy_helper.from_array(np.array(norm.clip, np.float32), "obs_clip_high"),
@@ -170,7 +170,7 @@ def parity(policy: LoadedPolicy, session: Any, low: np.ndarray, high: np.ndarray
     before and after the clip to the action bounds), run as one batch and one by one."""
     rng = np.random.default_rng(seed)
     mean = policy.normalizer.mean.numpy()
-    std = np.sqrt(policy.normalizer.var.numpy() + policy.normalizer.eps)
+    std = policy.normalizer.std.numpy()
     obs = (mean + 3.0 * std * rng.standard_normal((n, mean.size))).astype(np.float32)
     want = policy.act(obs)
     got, got_mean = session.run(["action", "action_mean"], {"obs": obs})

@@ -47,8 +47,13 @@ class ObsNormalizer(nn.Module):
         self.var.copy_((self.var * self.count + var_b * n_b + delta.square() * self.count * n_b / n) / n)
         self.count.copy_(n)
 
+    @property
+    def std(self) -> torch.Tensor:
+        """The divisor of the normalisation, ``sqrt(var + eps)`` (D,), float64."""
+        return (self.var + self.eps).sqrt()
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """Normalise ``x`` (B, D) -> (B, D) in ``x``'s dtype; statistics are not updated."""
         mean = self.mean.to(x.dtype)
-        std = (self.var + self.eps).sqrt().to(x.dtype)
+        std = self.std.to(x.dtype)
         return ((x - mean) / std).clamp(-self.clip, self.clip)

@@ -37,8 +37,7 @@ class Mirror:
     def observations(self, x: torch.Tensor) -> torch.Tensor:
         """Normalised observations (B, D) -> the normalised observations of their mirror images (B, D)."""
         n = self.normalizer
-        std = (n.var + n.eps).sqrt()
-        raw = x.to(torch.float64) * std + n.mean
+        raw = x.to(torch.float64) * n.std + n.mean
         return n(raw[:, self.obs_index] * self.obs_sign).to(x.dtype)
 
     def actions(self, a: torch.Tensor) -> torch.Tensor:
