@@ -20,7 +20,7 @@ def trained_parts(seed=0):
     opt = torch.optim.Adam(model.parameters(), lr=3e-4)
     for _ in range(3):
         obs = norm(torch.randn(32, 5))
-        logp, ent, v = model.evaluate(obs, torch.randn(32, 2))
+        logp, ent, v, _ = model.evaluate(obs, torch.randn(32, 2))
         opt.zero_grad()
         (logp.mean() + v.square().mean() - ent.mean()).backward()
         opt.step()

@@ -116,7 +116,7 @@ class PPO:
         sums = dict.fromkeys(("policy_loss", "value_loss", "entropy", "approx_kl", "clip_fraction", "mirror_loss"), 0.0)
         n = 0
         for batch in storage.minibatches(cfg.num_minibatches, cfg.num_epochs):
-            log_probs, entropy, values = self.model.evaluate(batch.obs, batch.actions)
+            log_probs, entropy, values, mean = self.model.evaluate(batch.obs, batch.actions)
             with torch.no_grad():
                 kl = approx_kl(log_probs, batch.log_probs).item()
             if cfg.lr_schedule == "adaptive":
@@ -130,7 +130,7 @@ class PPO:
             loss = pg_loss + cfg.value_coef * v_loss - cfg.entropy_coef * entropy
             mirror_loss = torch.zeros(())
             if self.mirror is not None:
-                mirror_loss = self.mirror.loss(self.model, batch.obs)
+                mirror_loss = self.mirror.loss(self.model, batch.obs, mean)
                 loss = loss + cfg.symmetry_coef * mirror_loss
 
             self.optimizer.zero_grad(set_to_none=True)

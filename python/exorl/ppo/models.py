@@ -68,11 +68,11 @@ class ActorCritic(nn.Module):
         return action, dist.log_prob(action).sum(-1), self.value(obs)
 
     def evaluate(self, obs: torch.Tensor, actions: torch.Tensor
-                 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+                 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
         """Score ``actions`` (B, A) under the current policy at ``obs`` (B, D)
-        -> (log_prob (B,), entropy (B,), value (B,)); differentiable."""
+        -> (log_prob (B,), entropy (B,), value (B,), mean action (B, A)); differentiable."""
         dist = self.distribution(obs)
-        return dist.log_prob(actions).sum(-1), dist.entropy().sum(-1), self.value(obs)
+        return dist.log_prob(actions).sum(-1), dist.entropy().sum(-1), self.value(obs), dist.mean
 
     def act_deterministic(self, obs: torch.Tensor) -> torch.Tensor:
         """Mean action for ``obs`` (B, D) -> (B, A), for evaluation."""

@@ -44,11 +44,13 @@ class Mirror:
         """Actions (B, A) -> their mirror images (B, A)."""
         return a[:, self.action_index]
 
-    def loss(self, model: ActorCritic, obs: torch.Tensor) -> torch.Tensor:
+    def loss(self, model: ActorCritic, obs: torch.Tensor, mean: torch.Tensor | None = None) -> torch.Tensor:
         """``mean_B 1/2 sum_A ((mu(s) - mirror(mu(mirror(s)))) / sigma)^2`` for normalised ``obs``
         (B, D): the KL divergence of the policy from its own mirror image (exact when sigma is
-        itself symmetric); differentiable through both means, sigma held fixed."""
-        mean = model.actor(obs)
+        itself symmetric); differentiable through both means, sigma held fixed. ``mean`` is
+        ``mu(obs)`` (B, A) when the caller has it already (PPO's update does)."""
+        if mean is None:
+            mean = model.actor(obs)
         mirrored = self.actions(model.actor(self.observations(obs)))
         std = model.log_std.detach().exp()
         return 0.5 * ((mean - mirrored) / std).square().sum(-1).mean()
