@@ -1,20 +1,21 @@
-//! Push perturbations (Case 2): random forces on the hip (pelvis), femurs (thighs) and tibias
-//! (shanks), varying in time.
+//! Random perturbation forces (Case 2) on the hip (pelvis), femurs (thighs) and tibias (shanks),
+//! varying in time.
 //!
-//! Schedule: every `resample_s` seconds each body draws a new target force, held for the first
-//! `pulse_s` seconds of the interval and zero for the rest (a push; `pulse_s = resample_s` gives a
-//! force that is always on) — the hip a magnitude
-//! in (0, scale·hip_max) N within `hip_cone_deg` of the downward vertical (an upward 350 N push
-//! would lift the 20.4 kg exoskeleton off the ground, so "vertical" is read as pressing down),
-//! femurs and tibias a magnitude in (0, scale·limb_max) N in a uniformly random direction — and
-//! the applied force follows the target through a first-order lag of time constant `smoothing_s`,
-//! so pushes rise and fall smoothly rather than jump.
+//! Every `resample_s` seconds each body draws a new target force, held for the first `pulse_s`
+//! seconds of the interval and zero for the rest (`pulse_s = resample_s`: always on): the hip a
+//! magnitude in (0, scale·hip_max) N within `hip_cone_deg` of the downward vertical (an upward
+//! 350 N force would lift the 20.4 kg exoskeleton off the ground, so "vertical" is read as pressing
+//! down), femurs and tibias a magnitude in (0, scale·limb_max) N in a uniformly random direction.
+//! The applied force follows the target through a first-order lag of time constant `smoothing_s`.
 //!
-//! Why pushes rather than a force that is always on: at the paper's magnitudes a sustained 100 N
-//! sideways force on a shank exceeds what friction can hold under that foot (about 100 N of
-//! normal force at mu = 1 for the 20.4 kg exoskeleton), so the foot slides whatever the controller
-//! does; a push of `pulse_s` keeps the paper's magnitudes and directions and leaves the task
-//! physically possible.
+//! Two schedules are preset. `case2` is the authors' (their later public code): targets every
+//! 0.3 s, always on, smoothed by a moving average that closes 0.1 of the gap per 0.3 s
+//! (`smoothing_s` = 0.3 / ln(1/0.9) = 2.85 s). The average of random directions is short, so a
+//! limb's force is ~13 N RMS for targets of up to 100 N, and the hip's settles near 98 N, pressing
+//! down. `case2_push` gives sharp pushes at the paper's full magnitudes instead: 50 ms every 0.5 s,
+//! rising and falling in 20 ms. Held that long, 100 N sideways on a shank would exceed what
+//! friction holds under that foot (~100 N of normal force at mu = 1), so the foot would slide
+//! whatever the controller did.
 
 use crate::config::PerturbationConfig;
 use rand::Rng;
@@ -97,6 +98,7 @@ mod tests {
         let mut cfg = EnvConfig::resolve("case2", "").unwrap().perturbation;
         cfg.scale = 1.75;
         cfg.pulse_s = cfg.resample_s;
+        cfg.smoothing_s = 0.0;
         let mut p = Perturbation::new(&cfg);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let (mut hip_max, mut limb_max, mut cone_max) = (0.0f64, 0.0f64, 0.0f64);
@@ -111,5 +113,35 @@ mod tests {
         assert!(hip_max <= 350.0 + 1e-9 && hip_max > 250.0, "hip peak {hip_max}");
         assert!(limb_max <= 175.0 + 1e-9 && limb_max > 120.0, "limb peak {limb_max}");
         assert!(cone_max <= 20.0 + 1e-6, "hip force {cone_max} deg off vertical");
+    }
+
+    #[test]
+    fn smoothed_forces_have_the_first_order_lag_statistics() {
+        // Targets held for T = 0.3 s through a lag of tau: at the resampling instants the force is
+        // an AR(1) sequence with a = exp(-T / tau), so its mean is the targets' mean and its
+        // variance (1 - a) / (1 + a) times theirs.
+        let cfg = EnvConfig::resolve("case2", "").unwrap().perturbation;
+        assert_eq!(cfg.pulse_s, cfg.resample_s);
+        let a = (-cfg.resample_s / cfg.smoothing_s).exp();
+        let mut p = Perturbation::new(&cfg);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        let dt = 1.0 / 900.0;
+        let (mut n, mut hip_down, mut limb_sq) = (0usize, 0.0, 0.0);
+        for k in 0..(900.0 * 4000.0) as usize {
+            let f = *p.step(dt, &mut rng);
+            if k > 900 * 30 && k % 270 == 0 {
+                n += 1;
+                hip_down -= f[0].z;
+                limb_sq += f[1..].iter().map(|v| v.norm_squared()).sum::<f64>() / 4.0;
+            }
+        }
+        let cone = cfg.hip_cone_deg.to_radians();
+        let mean_cos = (1.0 + cone.cos()) / 2.0; // cos of an angle uniform in solid angle
+        let hip_want = cfg.hip_max / 2.0 * mean_cos;
+        let limb_want = ((1.0 - a) / (1.0 + a) * cfg.limb_max.powi(2) / 3.0).sqrt();
+        let (hip, limb) = (hip_down / n as f64, (limb_sq / n as f64).sqrt());
+        assert!((hip / hip_want - 1.0).abs() < 0.03, "hip mean {hip} N, theory {hip_want} N");
+        assert!((limb / limb_want - 1.0).abs() < 0.1, "limb RMS {limb} N, theory {limb_want} N");
+        assert!(limb < 0.25 * cfg.limb_max, "smoothing shrinks the limb forces: {limb} N");
     }
 }
