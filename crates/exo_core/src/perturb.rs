@@ -8,14 +8,14 @@
 //! down), femurs and tibias a magnitude in (0, scale·limb_max) N in a uniformly random direction.
 //! The applied force follows the target through a first-order lag of time constant `smoothing_s`.
 //!
-//! Two schedules are preset. `case2` is the authors' (their later public code): targets every
-//! 0.3 s, always on, smoothed by a moving average that closes 0.1 of the gap per 0.3 s
-//! (`smoothing_s` = 0.3 / ln(1/0.9) = 2.85 s). The average of random directions is short, so a
-//! limb's force is ~13 N RMS for targets of up to 100 N, and the hip's settles near 98 N, pressing
-//! down. `case2_push` gives sharp pushes at the paper's full magnitudes instead: 50 ms every 0.5 s,
-//! rising and falling in 20 ms. Held that long, 100 N sideways on a shank would exceed what
-//! friction holds under that foot (~100 N of normal force at mu = 1), so the foot would slide
-//! whatever the controller did.
+//! Two schedules are preset. `case2` gives sharp pushes at the paper's full magnitudes: 50 ms
+//! every 0.5 s, rising and falling in 20 ms. Held longer, 100 N sideways on a shank would exceed
+//! what friction holds under that foot (~100 N of normal force at mu = 1), so the foot would slide
+//! whatever the controller did. `case2_smooth` is the authors' schedule (their later public code):
+//! targets every 0.3 s, always on, smoothed by a moving average that closes 0.1 of the gap per
+//! 0.3 s (`smoothing_s` = 0.3 / ln(1/0.9) = 2.85 s). The average of random directions is short, so
+//! a limb's force is ~13 N RMS for targets of up to 100 N, while the hip's settles near 98 N,
+//! pressing down: a slowly wandering load of ~10 kg on the waist.
 
 use crate::config::PerturbationConfig;
 use rand::Rng;
@@ -120,7 +120,7 @@ mod tests {
         // Targets held for T = 0.3 s through a lag of tau: at the resampling instants the force is
         // an AR(1) sequence with a = exp(-T / tau), so its mean is the targets' mean and its
         // variance (1 - a) / (1 + a) times theirs.
-        let cfg = EnvConfig::resolve("case2", "").unwrap().perturbation;
+        let cfg = EnvConfig::resolve("case2_smooth", "").unwrap().perturbation;
         assert_eq!(cfg.pulse_s, cfg.resample_s);
         let a = (-cfg.resample_s / cfg.smoothing_s).exp();
         let mut p = Perturbation::new(&cfg);
