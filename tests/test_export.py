@@ -95,3 +95,19 @@ def test_export_of_an_incompatible_checkpoint_fails_cleanly(tmp_path: Path, caps
     assert cli.main(["export", "--checkpoint", str(path), "--onnx", str(tmp_path / "p.onnx")]) == 2
     err = capsys.readouterr().err
     assert "120 observations" in err and "150" in err
+
+
+def test_metadata_holds_the_training_motion(checkpoint: Path, tmp_path: Path) -> None:
+    # A policy trained on `stand` under case1 (whose preset squats): the exported env config is the
+    # training's, not the preset's.
+    env = exorl.make_vec("case1", num_envs=1, seed=0, motion="stand", **ENV)
+    env_toml = env.config_toml
+    env.close()
+    data = torch.load(checkpoint, weights_only=True)
+    data["run"] = data["run"] | {"env_toml": env_toml}
+    path = save_checkpoint(tmp_path / "model_000001.pt", data)
+    out = tmp_path / "policy.onnx"
+    assert cli.main(["export", "--checkpoint", str(path), "--onnx", str(out), "--latency-runs", "10"]) == 0
+    props = {p.key: p.value for p in onnx.load(str(out)).metadata_props}
+    assert json.loads(props["env_config"])["motion"]["name"] == "stand"
+    assert exorl.resolve_config("case1")["motion"]["name"] == "squat"

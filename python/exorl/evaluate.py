@@ -35,7 +35,8 @@ from tqdm import tqdm
 import exorl
 from exorl._core import FALL_REASONS
 from exorl.config import FEET, FORCE_BODIES, REWARD_TERMS
-from exorl.policy_io import RUN_CONFIG, EvaluationError, check_interface, flat, interface_overrides, load_for_env
+from exorl.policy_io import (RUN_CONFIG, EvaluationError, check_interface, interface_overrides, load_for_env,
+                             training_motion)
 
 CONTROLLERS = ("policy", "pd-reference")
 #: Per-episode randomization draws kept from the reset's info.
@@ -284,9 +285,8 @@ def run(opts: EvaluateOptions) -> int:
         policy = load_for_env(opts.checkpoint, int(info["obs_dim"]), int(info["action_dim"]))
         config = opts.config or policy.training.config or "case1"
         iface = interface_overrides(policy.training)
-        if policy.training.resolved is not None:
-            motion = flat(policy.training.resolved).get("motion.name")
-        else:
+        motion = training_motion(policy.training)
+        if policy.training.resolved is None:
             print(f"exorl evaluate: warning: {opts.checkpoint} says nothing of its training env (no run "
                   f"metadata, no {RUN_CONFIG} beside it); using {config}'s action settings"
                   + (f" with its PPO config's {iface}" if iface else ""),

@@ -106,6 +106,11 @@ def interface_overrides(training: TrainingEnv) -> dict[str, Any]:
             if k in values and k not in ("human.enabled", "model.urdf")}
 
 
+def training_motion(training: TrainingEnv) -> str | None:
+    """The reference motion the policy was trained on, when its resolved training config says."""
+    return None if training.resolved is None else flat(training.resolved).get("motion.name")
+
+
 def check_interface(checkpoint: str | Path, training: TrainingEnv, env_config: dict[str, Any]) -> None:
     """Raise ``EvaluationError`` listing every ``INTERFACE_KEYS`` entry whose value differs between
     the training env (when known) and ``env_config`` (a resolved config)."""
