@@ -47,7 +47,7 @@ class TrainOptions:
     checkpoints model_<updates>.pt; --resume continues it from its last checkpoint."""
 
     config: str | None = field(default=None, metadata={
-        "help": "env preset: case1, case2 or case3 (default case1; with --resume, the run's)"})
+        "help": "env preset: case1, case2, case2_smooth or case3 (default case1; with --resume, the run's)"})
     preset: str | None = field(default=None, metadata={
         "help": "PPO preset of presets.toml: fast or paper (default fast; with --resume, the run's)"})
     total_steps: int | None = field(default=None, metadata={
