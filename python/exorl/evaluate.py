@@ -35,8 +35,7 @@ from tqdm import tqdm
 import exorl
 from exorl._core import FALL_REASONS
 from exorl.config import FEET, FORCE_BODIES, REWARD_TERMS
-from exorl.policy_io import (RUN_CONFIG, EvaluationError, check_interface, interface_overrides, load_for_env,
-                             training_motion)
+from exorl.policy_io import RUN_CONFIG, EvaluationError, check_interface, load_for_env, training_overrides
 
 CONTROLLERS = ("policy", "pd-reference")
 #: Per-episode randomization draws kept from the reset's info.
@@ -252,12 +251,10 @@ def _falls(r: Rollout, joints: list[str]) -> dict[str, Any]:
     }
 
 
-def env_overrides(opts: EvaluateOptions, iface: dict[str, Any], motion: str | None = None) -> dict[str, Any]:
-    """The evaluation env's overrides: the policy's interface (``iface``) and training ``motion``
-    (when known), then the conditions (``opts.motion`` over ``motion``)."""
-    overrides: dict[str, Any] = dict(iface)
-    if motion is not None:
-        overrides["motion"] = motion
+def env_overrides(opts: EvaluateOptions, training: dict[str, Any]) -> dict[str, Any]:
+    """The evaluation env's overrides: the policy's ``training_overrides`` (interface and training
+    motion), then the conditions (``opts.motion`` over the training motion)."""
+    overrides: dict[str, Any] = dict(training)
     overrides |= {"randomization": opts.randomization, "episode_cycles": opts.cycles, "rsi": False,
                   "num_threads": opts.threads}
     if opts.perturbation_scale is not None:
@@ -279,19 +276,17 @@ def run(opts: EvaluateOptions) -> int:
     info = exorl.model_info(opts.config or "case1")
     policy = None
     config = opts.config or "case1"
-    iface: dict[str, Any] = {}
-    motion = None
+    training: dict[str, Any] = {}
     if opts.controller == "policy":
         policy = load_for_env(opts.checkpoint, int(info["obs_dim"]), int(info["action_dim"]))
         config = opts.config or policy.training.config or "case1"
-        iface = interface_overrides(policy.training)
-        motion = training_motion(policy.training)
+        training = training_overrides(policy.training)
         if policy.training.resolved is None:
             print(f"exorl evaluate: warning: {opts.checkpoint} says nothing of its training env (no run "
                   f"metadata, no {RUN_CONFIG} beside it); using {config}'s action settings"
-                  + (f" with its PPO config's {iface}" if iface else ""),
+                  + (f" with its PPO config's {training}" if training else ""),
                   file=sys.stderr)
-    overrides = env_overrides(opts, iface, motion)
+    overrides = env_overrides(opts, training)
     resolved = exorl.resolve_config(config, **overrides)
     if policy is not None:
         check_interface(opts.checkpoint, policy.training, resolved)

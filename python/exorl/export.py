@@ -31,8 +31,7 @@ import torch
 from onnx import TensorProto, helper, numpy_helper
 
 import exorl
-from exorl.policy_io import (EvaluationError, LoadedPolicy, check_interface, interface_overrides, load_for_env,
-                             training_motion)
+from exorl.policy_io import EvaluationError, LoadedPolicy, check_interface, load_for_env, training_overrides
 
 OPSET = 17
 PARITY_TOLERANCE = 1e-5
@@ -212,12 +211,7 @@ def export(opts: ExportOptions) -> dict[str, Any]:
     info = exorl.model_info(opts.config or "case1")
     policy = load_for_env(opts.checkpoint, int(info["obs_dim"]), int(info["action_dim"]))
     config = opts.config or policy.training.config or "case1"
-    # The training's reference motion too, so that the metadata's env config is the training's.
-    overrides = interface_overrides(policy.training)
-    motion = training_motion(policy.training)
-    if motion is not None:
-        overrides["motion"] = motion
-    env = exorl.make_vec(config, num_envs=1, seed=0, **overrides)
+    env = exorl.make_vec(config, num_envs=1, seed=0, **training_overrides(policy.training))
     try:
         low, high = env.single_action_space.low, env.single_action_space.high
         import tomllib

@@ -106,9 +106,13 @@ def interface_overrides(training: TrainingEnv) -> dict[str, Any]:
             if k in values and k not in ("human.enabled", "model.urdf")}
 
 
-def training_motion(training: TrainingEnv) -> str | None:
-    """The reference motion the policy was trained on, when its resolved training config says."""
-    return None if training.resolved is None else flat(training.resolved).get("motion.name")
+def training_overrides(training: TrainingEnv) -> dict[str, Any]:
+    """Overrides that rebuild the training env around a policy: ``interface_overrides`` and, when
+    the resolved training config names it, the reference motion it was trained on."""
+    overrides = interface_overrides(training)
+    if training.resolved is not None and "motion.name" in (values := flat(training.resolved)):
+        overrides["motion"] = values["motion.name"]
+    return overrides
 
 
 def check_interface(checkpoint: str | Path, training: TrainingEnv, env_config: dict[str, Any]) -> None:
