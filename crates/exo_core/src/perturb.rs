@@ -126,10 +126,11 @@ mod tests {
         let mut p = Perturbation::new(&cfg);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
         let dt = 1.0 / 900.0;
+        let per_draw = (cfg.resample_s / dt).round() as usize; // steps between resampling instants
         let (mut n, mut hip_down, mut limb_sq) = (0usize, 0.0, 0.0);
-        for k in 0..(900.0 * 4000.0) as usize {
+        for k in 0..(4000.0 / dt) as usize {
             let f = *p.step(dt, &mut rng);
-            if k > 900 * 30 && k % 270 == 0 {
+            if k as f64 * dt > 30.0 && k % per_draw == 0 {
                 n += 1;
                 hip_down -= f[0].z;
                 limb_sq += f[1..].iter().map(|v| v.norm_squared()).sum::<f64>() / 4.0;
