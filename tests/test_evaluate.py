@@ -217,3 +217,36 @@ def test_weak_motors_fall_by_height_and_each_fall_is_listed_with_its_draw() -> N
         assert 0.5 < f["time_s"] < 3.5, f  # during the descent, not at the first step
         assert 0.8 <= f["friction"] <= 1.6 and 0.8 <= f["weakest_strength"] <= 1.2
         assert f["weakest_strength"] == min(f["strength"].values())
+
+
+def test_tip_direction_names_the_support_edges_the_cop_is_on() -> None:
+    from exorl.evaluate import TIP_DIRECTIONS, tip_direction
+
+    support = np.array([[0.9, 0.5], [-0.7, 0.2], [0.3, 0.95], [0.1, -0.99], [0.8, 0.9], [-0.98, -0.76],
+                        [0.2, 0.3], [0.9, 0.9]])
+    loaded = np.array([[True, True], [True, False], [False, True], [True, True], [True, False], [False, True],
+                       [True, True], [False, False]])
+    names = [TIP_DIRECTIONS[i] for i in tip_direction(support, loaded)]
+    assert names == ["left", "right", "forward", "backward", "forward-left", "backward-right", "forward", "airborne"]
+
+
+def test_leaning_the_other_way_tips_over_the_other_edge() -> None:
+    # Ankle targets of +-0.3 rad lean the straight exoskeleton ~17 deg about its ankles, carrying its
+    # centre of mass (0.6 m up) ~17 cm past the toes or the heels (10 cm from the sole centre): it
+    # tips over that edge, where the whole-system CoP sits when a foot has risen.
+    from exorl.evaluate import collect, fall_directions, TIP_DIRECTIONS
+
+    env = exorl.make_vec("case1", num_envs=2, seed=0, motion="stand", randomization="none", rsi=False,
+                         episode_cycles=1, action_mode="absolute")
+    lean = np.zeros((2, 8), np.float32)
+    lean[0, [2, 6]] = 0.3
+    lean[1, [2, 6]] = -0.3
+    r = collect(env, lambda obs: lean, 0, env.episode_steps, 30.0, progress=False)
+    env.close()
+    assert r.fell.all(), r.fall_reason
+    names = [TIP_DIRECTIONS[d] for d in fall_directions(r)]
+    assert sorted(names) == ["backward", "forward"], names
+    last = r.length - 1
+    for i in range(2):
+        lateral, forward = r.support_cop[last[i], i]
+        assert abs(forward) > 0.9 and abs(lateral) < 0.5, r.support_cop[last[i], i]

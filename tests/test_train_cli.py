@@ -14,7 +14,8 @@ from tensorboard.backend.event_processing.event_accumulator import EventAccumula
 import exorl
 from exorl.cli import main
 from exorl.ppo.checkpoint import latest_checkpoint
-from exorl.train import TrainOptions, parse_assignments, plan_run
+from exorl.config import parse_assignments
+from exorl.train import TrainOptions, plan_run
 
 ENVS, ROLLOUT, MINIBATCH, EPOCHS = 4, 64, 32, 2
 TINY = ["--num-envs", str(ENVS), "--env", "episode_cycles=1", "--no-progress",

@@ -43,3 +43,18 @@ def ppo_preset(name: str) -> dict[str, Any]:
     if name not in table:
         raise _core.ConfigError(f"unknown PPO preset {name!r} (known: {', '.join(table)})")
     return dict(table[name])
+
+
+def parse_assignments(items: list[str], what: str) -> dict[str, Any]:
+    """``["a=1", "b=x"]`` -> ``{"a": 1, "b": "x"}``: each value as JSON when it parses, else the string."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise _core.ConfigError(f"--{what} {item!r}: expected KEY=VALUE")
+        try:
+            value = json.loads(text)
+        except json.JSONDecodeError:
+            value = text
+        out[key.strip()] = value
+    return out

@@ -12,9 +12,11 @@ initialisation): all start together, and an environment that falls is masked out
   counts as outside;
 - torque peaks are of |tau| over all environments ("max") and the median over environments of each
   one's own peak ("median_env", the figure to compare with the paper's single rollout);
-- every fall is listed with its time, its reason (``exorl._core.FALL_REASONS``) and the
-  environment's randomization draw (friction, latency, weakest motor, total mass), so a failure
-  can be placed in the randomization space (figure ``falls.png``).
+- every fall is listed with its time, its reason (``exorl._core.FALL_REASONS``), the direction it
+  tipped (``TIP_DIRECTIONS``: where the whole-system CoP sat on the support of both feet when the
+  episode ended, see ``tip_direction``) and the environment's randomization draw (friction,
+  latency, weakest motor, total mass), so a failure can be placed in the randomization space and
+  on the support polygon (figure ``falls.png``).
 
 Controllers: ``policy`` (the checkpoint's mean action, clipped to the action bounds) and
 ``pd-reference`` (no learning: residual action 0, i.e. the PD targets are the reference pose).
@@ -34,12 +36,18 @@ from tqdm import tqdm
 
 import exorl
 from exorl._core import FALL_REASONS
-from exorl.config import FEET, FORCE_BODIES, REWARD_TERMS
+from exorl.config import FEET, FORCE_BODIES, REWARD_TERMS, parse_assignments
 from exorl.policy_io import RUN_CONFIG, EvaluationError, check_interface, load_for_env, training_overrides
 
 CONTROLLERS = ("policy", "pd-reference")
 #: Per-episode randomization draws kept from the reset's info.
 DRAWS = ("friction", "latency", "strength", "total_mass")
+#: Directions a fall tips in (``tip_direction``): over an edge of the support of both feet, over a
+#: corner (two edges), or with no foot on the ground.
+TIP_DIRECTIONS = ("left", "right", "forward", "backward", "forward-left", "forward-right",
+                  "backward-left", "backward-right", "airborne")
+#: A whole-system CoP this far out (fraction of the support's half-width or half-length) is on that edge.
+EDGE = 0.75
 
 
 @dataclass
@@ -57,6 +65,9 @@ class EvaluateOptions:
     motion: str | None = field(default=None, metadata={
         "help": "reference motion; default: the policy's training motion when its run metadata says, else the preset's"})
     seed: int = field(default=0, metadata={"help": "seed of the environments' randomization and perturbations"})
+    env: list[str] = field(default_factory=list, metadata={
+        "help": "further env overrides KEY=VALUE (make_vec keywords or dotted keys such as pd.kp), over "
+                "everything above; a policy refuses any that changes its interface"})
     threads: int = field(default=0, metadata={"help": "threads of the batched env (0: all cores)"})
     mcap: bool = field(default=True, metadata={"help": "write rollout.mcap of environment 0"})
     figures: bool = field(default=True, metadata={"help": "write the PNG figures"})
@@ -77,6 +88,9 @@ class Rollout:
     reward_terms: np.ndarray
     cop: np.ndarray
     cop_loaded: np.ndarray
+    support_cop: np.ndarray
+    """(T, N, 2) whole-system CoP on the support of both feet (lateral, forward), fractions of the
+    support rectangle's half-width and half-length (the ``support_cop`` info field)."""
     joint_pos: np.ndarray
     ref_pos: np.ndarray
     torque: np.ndarray
@@ -111,7 +125,7 @@ class Rollout:
         return self.reward_filled()[: self.cycles * self.steps_per_cycle].reshape(
             self.cycles, self.steps_per_cycle, n).mean(1).T
 
-    RECORDED = ("reward_terms", "cop", "cop_loaded", "joint_pos", "ref_pos", "torque",
+    RECORDED = ("reward_terms", "cop", "cop_loaded", "support_cop", "joint_pos", "ref_pos", "torque",
                 "perturbation_forces", "strap_forces")
 
 
@@ -163,6 +177,28 @@ def collect(env: exorl.SquatVecEnv, act: Callable[[np.ndarray], np.ndarray], see
     return Rollout(**arrays, fell=fell, length=length, fall_reason=fall_reason, draws=draws,
                    env0={k: np.stack(v) for k, v in env0.items()},
                    steps_per_cycle=steps_per_cycle, control_hz=control_hz, episode_steps=steps)
+
+
+def tip_direction(support_cop: np.ndarray, loaded: np.ndarray) -> np.ndarray:
+    """Index into ``TIP_DIRECTIONS`` of each state (…, 2 lateral/forward) on the support of both
+    feet: the edges the whole-system CoP lies on (beyond ``EDGE`` of the support's half-width or
+    half-length; the edge a foot pivots on once the other has risen), else the nearer edge; or
+    ``airborne`` when no foot (…, 2) bears load."""
+    lateral, forward = np.abs(support_cop[..., 0]), np.abs(support_cop[..., 1])
+    side = np.where(support_cop[..., 0] >= 0, 0, 1)      # left, right
+    fore = np.where(support_cop[..., 1] >= 0, 2, 3)      # forward, backward
+    sideways = (lateral >= EDGE) | (lateral >= forward)
+    sagittal = (forward >= EDGE) | (forward > lateral)
+    corner = 4 + 2 * (fore - 2) + side                   # forward-left ... backward-right
+    code = np.where(sideways & sagittal, corner, np.where(sideways, side, fore))
+    return np.where(loaded.any(-1), code, TIP_DIRECTIONS.index("airborne"))
+
+
+def fall_directions(r: Rollout) -> np.ndarray:
+    """(N,) ``TIP_DIRECTIONS`` index of each env's last step (meaningful where ``r.fell``)."""
+    last = np.maximum(r.length - 1, 0)
+    envs = np.arange(len(last))
+    return tip_direction(r.support_cop[last, envs], r.cop_loaded[last, envs])
 
 
 def in_region(cop: np.ndarray, loaded: np.ndarray, region: dict[str, float]) -> np.ndarray:
@@ -233,17 +269,22 @@ def summarize(r: Rollout, region: dict[str, float], joints: list[str]) -> dict[s
 
 
 def _falls(r: Rollout, joints: list[str]) -> dict[str, Any]:
-    """Fall rate and count, falls by reason, and each fall with its time and randomization draw."""
+    """Fall rate and count, falls by reason and by tip direction, and each fall with its time,
+    direction, whole-system CoP on the support and randomization draw."""
     fallen = np.flatnonzero(r.fell)
     strength = r.draws["strength"]
     weakest = strength.argmin(1)
+    direction = fall_directions(r)
+    last = r.support_cop[np.maximum(r.length - 1, 0), np.arange(len(r.length))]
     return {
         "fall_rate": float(r.fell.mean()),
         "falls": int(r.fell.sum()),
         "falls_by_reason": {name: int((r.fall_reason[fallen] == code).sum())
                             for code, name in enumerate(FALL_REASONS) if code > 0},
+        "falls_by_direction": {name: int((direction[fallen] == code).sum()) for code, name in enumerate(TIP_DIRECTIONS)},
         "fallen": [{"env": int(i), "time_s": float(r.length[i] / r.control_hz),
-                    "reason": FALL_REASONS[r.fall_reason[i]],
+                    "reason": FALL_REASONS[r.fall_reason[i]], "direction": TIP_DIRECTIONS[direction[i]],
+                    "support_cop": [float(v) for v in last[i]],
                     "friction": float(r.draws["friction"][i]), "latency_s": float(r.draws["latency"][i]),
                     "weakest_motor": joints[weakest[i]], "weakest_strength": float(strength[i, weakest[i]]),
                     "total_mass_kg": float(r.draws["total_mass"][i]), "strength": _named(strength[i], joints)}
@@ -253,7 +294,7 @@ def _falls(r: Rollout, joints: list[str]) -> dict[str, Any]:
 
 def env_overrides(opts: EvaluateOptions, training: dict[str, Any]) -> dict[str, Any]:
     """The evaluation env's overrides: the policy's ``training_overrides`` (interface and training
-    motion), then the conditions (``opts.motion`` over the training motion)."""
+    motion), then the conditions (``opts.motion`` over the training motion), then ``opts.env``."""
     overrides: dict[str, Any] = dict(training)
     overrides |= {"randomization": opts.randomization, "episode_cycles": opts.cycles, "rsi": False,
                   "num_threads": opts.threads}
@@ -264,7 +305,7 @@ def env_overrides(opts: EvaluateOptions, training: dict[str, Any]) -> dict[str, 
     if opts.controller == "pd-reference":
         overrides.pop("action.mode", None)
         overrides["action_mode"] = "residual"
-    return overrides
+    return overrides | parse_assignments(opts.env, "env")
 
 
 def run(opts: EvaluateOptions) -> int:
@@ -334,6 +375,7 @@ def run(opts: EvaluateOptions) -> int:
           f"both {cop['both']:.3f}; mean reward {summary['reward_mean']:.3f}")
     if summary["falls"]:
         print("  falls by reason: " + ", ".join(f"{k} {v}" for k, v in summary["falls_by_reason"].items() if v))
+        print("  falls by tip direction: " + ", ".join(f"{k} {v}" for k, v in summary["falls_by_direction"].items() if v))
     for f in files:
         print(f"  wrote {f}")
     return 0

@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 
 from exorl._core import FALL_REASONS  # noqa: E402
 from exorl.config import FORCE_BODIES, REWARD_TERMS  # noqa: E402
+from exorl.evaluate import TIP_DIRECTIONS, fall_directions  # noqa: E402
 
 if TYPE_CHECKING:
     from exorl.evaluate import Rollout
@@ -199,13 +200,14 @@ def reward_statistics(r: "Rollout", path: Path) -> Path:
 
 def falls(r: "Rollout", path: Path) -> Path:
     """Every env's randomization draw, the fallen ones marked by their fall reason: friction
-    against the weakest motor's strength, and observation latency against total mass."""
+    against the weakest motor's strength, and observation latency against total mass; and where
+    each fall tipped: the whole-system CoP on the support of both feet at the fall, by direction."""
     d = r.draws
     weakest = d["strength"].min(1)
     panels = ((d["friction"], weakest, "friction coefficient", "weakest motor strength (x limit)"),
               (d["latency"] * 1000.0, d["total_mass"], "observation latency (ms)", "total mass (kg)"))
     ok = ~r.fell
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5))
+    fig, axes = plt.subplots(1, 3, figsize=(19, 5.5))
     for ax, (x, y, xl, yl) in zip(axes, panels):
         ax.scatter(x[ok], y[ok], s=10, c="0.75", label=f"no fall ({int(ok.sum())})")
         for code, name in enumerate(FALL_REASONS):
@@ -216,7 +218,23 @@ def falls(r: "Rollout", path: Path) -> Path:
         ax.set_ylabel(yl)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(f"Falls in the randomization space: {int(r.fell.sum())} of {len(r.fell)} environments")
+    ax = axes[2]
+    last = r.support_cop[np.maximum(r.length - 1, 0), np.arange(len(r.length))]
+    direction = fall_directions(r)
+    ax.add_patch(plt.Rectangle((-1, -1), 2, 2, fill=False, color="k", lw=1.5, label="support of both feet"))
+    for code, name in enumerate(TIP_DIRECTIONS):
+        hit = r.fell & (direction == code)
+        if hit.any():
+            ax.scatter(last[hit, 0], last[hit, 1], s=36, marker="x", label=f"{name} ({int(hit.sum())})")
+    ax.set_xlim(-1.3, 1.3)
+    ax.set_ylim(-1.3, 1.3)
+    ax.set_aspect("equal")
+    ax.set_xlabel("lateral (fraction of half-width, + left)")
+    ax.set_ylabel("forward (fraction of half-length)")
+    ax.set_title("whole-system CoP at each fall", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.suptitle(f"Falls in the randomization space and on the support: {int(r.fell.sum())} of {len(r.fell)} environments")
     return _save(fig, path)
 
 

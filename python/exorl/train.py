@@ -30,6 +30,7 @@ from typing import Any, Mapping
 import exorl
 from exorl import ConfigError
 from exorl.atomic import write_atomic
+from exorl.config import parse_assignments
 from exorl.policy_io import flat
 
 #: Columns of ``curve.csv``, one row every ``--curve-every`` updates (and after the last one).
@@ -75,21 +76,6 @@ class TrainOptions:
 
 
 # ## Options and the run's config
-
-
-def parse_assignments(items: list[str], what: str) -> dict[str, Any]:
-    """``["a=1", "b=x"]`` -> ``{"a": 1, "b": "x"}``: each value as JSON when it parses, else the string."""
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        if not sep or not key.strip():
-            raise ConfigError(f"--{what} {item!r}: expected KEY=VALUE")
-        try:
-            value = json.loads(text)
-        except json.JSONDecodeError:
-            value = text
-        out[key.strip()] = value
-    return out
 
 
 def _toml_value(v: Any) -> str:

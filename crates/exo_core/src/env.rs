@@ -108,6 +108,10 @@ pub struct StepInfo {
     pub cop_world: [[f64; 3]; NUM_FEET],
     /// Whether each foot bears load.
     pub cop_loaded: [bool; NUM_FEET],
+    /// Whole-system CoP on the support of both feet: (lateral, forward) from the centre of the
+    /// rectangle their sensors span, in fractions of its half-width and half-length (±1 on its
+    /// edges; see [`ExoWorld::support_offset`]); (0, 0) when neither foot bears load.
+    pub support_cop: [f64; 2],
     /// Sensor forces, foot frame, N.
     pub sensor_forces: [[[f64; 3]; SENSORS_PER_FOOT]; NUM_FEET],
     /// Sole centre of each foot in the world, m.
@@ -149,6 +153,7 @@ pub fn info_fields(links: usize) -> Vec<(&'static str, Vec<usize>, bool)> {
         f("cop", &[NUM_FEET, 2]),
         f("cop_world", &[NUM_FEET, 3]),
         ("cop_loaded", vec![NUM_FEET], true),
+        f("support_cop", &[2]),
         f("sensor_forces", &[NUM_FEET, SENSORS_PER_FOOT, 3]),
         f("foot_pos", &[NUM_FEET, 3]),
         f("com", &[3]),
@@ -490,6 +495,7 @@ impl ExoEnv {
         info.reward_terms = reward::terms(&self.cfg.reward, &self.cfg.stable_region, &errors, &offsets, &loaded);
         info.cop = offsets;
         info.cop_loaded = loaded;
+        info.support_cop = w.net_cop().map_or([0.0; 2], |c| w.support_offset(&c));
         for f in 0..NUM_FEET {
             let p = w.link_pose(self.model.feet[f]) * Point3::from(cops[f].point);
             info.cop_world[f] = [p.x, p.y, p.z];
@@ -523,6 +529,7 @@ impl ExoEnv {
             "cop" => info.cop.iter().flatten().for_each(|v| put(*v)),
             "cop_world" => info.cop_world.iter().flatten().for_each(|v| put(*v)),
             "cop_loaded" => info.cop_loaded.iter().for_each(|v| put(*v as u8 as f64)),
+            "support_cop" => info.support_cop.iter().for_each(|v| put(*v)),
             "sensor_forces" => info.sensor_forces.iter().flatten().flatten().for_each(|v| put(*v)),
             "foot_pos" => info.foot_pos.iter().flatten().for_each(|v| put(*v)),
             "com" => info.com.iter().for_each(|v| put(*v)),

@@ -10,7 +10,7 @@ use crate::human::HumanModel;
 use crate::kinematics::{link_poses, origin_iso};
 use crate::model::{JointKind, Model, Shape, Solid};
 use crate::names::{NUM_FEET, NUM_JOINTS, SENSORS_PER_FOOT};
-use rapier3d::na::{Isometry3, Vector3};
+use rapier3d::na::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 use std::sync::Arc;
 
@@ -522,6 +522,42 @@ impl ExoWorld {
             let centre = self.model.foot_centre(f);
             cop(&points, &forces[f], centre[2], MIN_FOOT_FORCE, centre)
         })
+    }
+
+    /// Whole-system CoP: the loaded feet's CoPs weighted by their normal forces, world frame;
+    /// `None` when neither foot bears load.
+    pub fn net_cop(&self) -> Option<Vector3<f64>> {
+        let (mut sum, mut load) = (Vector3::zeros(), 0.0);
+        for (f, c) in self.cops().iter().enumerate().filter(|(_, c)| c.loaded) {
+            sum += (self.link_pose(self.model.feet[f]) * Point3::from(c.point)).coords * c.normal_force;
+            load += c.normal_force;
+        }
+        (load > 0.0).then(|| sum / load)
+    }
+
+    /// Where the ground point `p` lies on the support of both feet: its (lateral, forward) offset
+    /// from the centre of the rectangle the two feet's sensors span when flat at the feet's current
+    /// places (between the sole centres, plus each sole's sensor half-width and half-length), as
+    /// fractions of the rectangle's half-width and half-length (±1 on its edges), in the feet's
+    /// mean heading.
+    pub fn support_offset(&self, p: &Vector3<f64>) -> [f64; 2] {
+        let poses = self.model.feet.map(|f| self.link_pose(f));
+        let heading = poses.iter().fold(Vector3::zeros(), |h, pose| h + pose.rotation * Vector3::x());
+        let forward = Vector3::new(heading.x, heading.y, 0.0).normalize();
+        let left = Vector3::z().cross(&forward);
+        let soles: [Vector3<f64>; NUM_FEET] = std::array::from_fn(|f| (poses[f] * Point3::from(self.model.foot_centre(f))).coords);
+        let (mut half_width, mut half_length) = (0.0f64, 0.0f64);
+        for f in 0..NUM_FEET {
+            let c = self.model.foot_centre(f);
+            for s in &self.model.sensors[f] {
+                let q = s.sole_point();
+                half_width = half_width.max((q[1] - c[1]).abs());
+                half_length = half_length.max((q[0] - c[0]).abs());
+            }
+        }
+        half_width += (soles[0] - soles[1]).dot(&left).abs() / 2.0;
+        let d = p - (soles[0] + soles[1]) / 2.0;
+        [d.dot(&left) / half_width, d.dot(&forward) / half_length]
     }
 
     /// Whether any robot collider other than the foot sensors touches the ground.

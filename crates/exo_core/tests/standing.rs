@@ -4,6 +4,7 @@ use exo_core::kinematics::grounded_root;
 use exo_core::names::NUM_JOINTS;
 use exo_core::world::{ExoWorld, WorldParams};
 use exo_core::Model;
+use rapier3d::na::{Point3, Vector3};
 use std::sync::Arc;
 
 fn standing_world(params: &WorldParams) -> ExoWorld {
@@ -30,21 +31,14 @@ fn standing_two_seconds_balances_weight_and_cop() {
         let fz: f64 = forces.iter().flatten().map(|f| f[2]).sum();
         fz_sum += fz;
         n += 1;
-        // Force-weighted CoP of both feet in the world vs CoM projection.
-        let cops = w.cops();
-        let (mut cx, mut cy, mut ftot) = (0.0, 0.0, 0.0);
-        for (f, c) in cops.iter().enumerate() {
+        for (f, c) in w.cops().iter().enumerate() {
             assert!(c.loaded, "foot {f} unloaded while standing");
-            let foot = w.link_pose(w.model().feet[f]);
-            let p = foot * rapier3d::na::Point3::from(c.point);
-            cx += p.x * c.normal_force;
-            cy += p.y * c.normal_force;
-            ftot += c.normal_force;
             let centre = w.model().foot_centre(f);
             assert!((c.point[1] - centre[1]).abs() < 0.035 && (c.point[0] - centre[0]).abs() < 0.055, "CoP {f} outside S: {:?}", c.point);
         }
-        let com = w.centre_of_mass();
-        max_cop_err = max_cop_err.max(((cx / ftot - com.x).powi(2) + (cy / ftot - com.y).powi(2)).sqrt());
+        // Whole-system CoP vs CoM projection.
+        let c = w.net_cop().expect("standing on no foot");
+        max_cop_err = max_cop_err.max((c - w.centre_of_mass()).xy().norm());
     }
     let weight = w.total_mass() * 9.81;
     let rel = (fz_sum / n as f64 / weight - 1.0).abs();
@@ -65,4 +59,37 @@ fn zero_torque_collapses() {
     }
     let drop = z0 - w.link_pose(0).translation.z;
     assert!(drop > 0.15, "limp exoskeleton only dropped {drop} m");
+}
+
+#[test]
+fn sideways_push_moves_the_system_cop_by_its_moment() {
+    // A steady sideways force F at the pelvis's centre of mass, height h above the sole, held by
+    // the standing exoskeleton: moment balance about the CoP puts the CoP F·h/(m g) beyond the CoM
+    // projection, towards the push. The support rectangle of the bundled feet is 0.29 m wide
+    // (outer sensors 0.10 + 0.045 m from the midline) and 0.20 m long.
+    let mut w = standing_world(&WorldParams::default());
+    let push = Vector3::new(0.0, 15.0, 0.0);
+    let com_local = Point3::from(w.model().links[0].com);
+    let weight = w.total_mass() * 9.81;
+    let (mut err, mut n) = (0.0f64, 0);
+    for t in 0..2700 {
+        w.add_force(0, &push);
+        w.step(&[0.0; NUM_JOINTS]);
+        if t < 1800 {
+            continue; // 1 s to settle, 1 s for the push to settle
+        }
+        let h = (w.link_pose(0) * com_local).z;
+        let expected = w.centre_of_mass().y + push.y * h / weight;
+        let c = w.net_cop().expect("standing on no foot");
+        err = err.max((c.y - expected).abs());
+        let [lateral, forward] = w.support_offset(&c);
+        assert!((lateral - c.y / 0.145).abs() < 0.02, "lateral support offset {lateral} for CoP y {}", c.y);
+        let mid_x = (0..2).map(|f| (w.link_pose(w.model().feet[f]) * Point3::from(w.model().foot_centre(f))).x).sum::<f64>() / 2.0;
+        assert!((forward - (c.x - mid_x) / 0.10).abs() < 0.02, "forward support offset {forward} for CoP x {}", c.x);
+        n += 1;
+    }
+    let c = w.net_cop().unwrap();
+    println!("sideways push {} N: CoP y {:.1} mm, |CoP - F h/(m g) - CoM| <= {:.2} mm over {n} steps", push.y, c.y * 1e3, err * 1e3);
+    assert!(c.y > 0.05, "CoP moved only {} m", c.y);
+    assert!(err < 0.003, "CoP off the moment balance by {err} m");
 }
