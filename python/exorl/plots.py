@@ -226,12 +226,12 @@ def falls(r: "Rollout", path: Path) -> Path:
         hit = r.fell & (direction == code)
         if hit.any():
             ax.scatter(last[hit, 0], last[hit, 1], s=36, marker="x", label=f"{name} ({int(hit.sum())})")
-    ax.set_xlim(-1.3, 1.3)
+    ax.set_xlim(1.3, -1.3)  # seen from above, facing forward: the left edge on the left
     ax.set_ylim(-1.3, 1.3)
     ax.set_aspect("equal")
-    ax.set_xlabel("lateral (fraction of half-width, + left)")
+    ax.set_xlabel("lateral (fraction of half-width; left edge +1, on the left)")
     ax.set_ylabel("forward (fraction of half-length)")
-    ax.set_title("whole-system CoP at each fall", fontsize=10)
+    ax.set_title("whole-system CoP at each fall, seen from above", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.suptitle(f"Falls in the randomization space and on the support: {int(r.fell.sum())} of {len(r.fell)} environments")
