@@ -125,6 +125,11 @@ class Rollout:
         return self.reward_filled()[: self.cycles * self.steps_per_cycle].reshape(
             self.cycles, self.steps_per_cycle, n).mean(1).T
 
+    def last_step(self, a: np.ndarray) -> np.ndarray:
+        """(N, ...) each env's entry of the per-step array ``a`` (T, N, ...) at its episode's last
+        step (its fall, for an env that fell)."""
+        return a[np.maximum(self.length - 1, 0), np.arange(len(self.length))]
+
     RECORDED = ("reward_terms", "cop", "cop_loaded", "support_cop", "joint_pos", "ref_pos", "torque",
                 "perturbation_forces", "strap_forces")
 
@@ -196,9 +201,7 @@ def tip_direction(support_cop: np.ndarray, loaded: np.ndarray) -> np.ndarray:
 
 def fall_directions(r: Rollout) -> np.ndarray:
     """(N,) ``TIP_DIRECTIONS`` index of each env's last step (meaningful where ``r.fell``)."""
-    last = np.maximum(r.length - 1, 0)
-    envs = np.arange(len(last))
-    return tip_direction(r.support_cop[last, envs], r.cop_loaded[last, envs])
+    return tip_direction(r.last_step(r.support_cop), r.last_step(r.cop_loaded))
 
 
 def in_region(cop: np.ndarray, loaded: np.ndarray, region: dict[str, float]) -> np.ndarray:
@@ -275,7 +278,7 @@ def _falls(r: Rollout, joints: list[str]) -> dict[str, Any]:
     strength = r.draws["strength"]
     weakest = strength.argmin(1)
     direction = fall_directions(r)
-    last = r.support_cop[np.maximum(r.length - 1, 0), np.arange(len(r.length))]
+    last = r.last_step(r.support_cop)
     return {
         "fall_rate": float(r.fell.mean()),
         "falls": int(r.fell.sum()),

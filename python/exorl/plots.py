@@ -219,7 +219,7 @@ def falls(r: "Rollout", path: Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     ax = axes[2]
-    last = r.support_cop[np.maximum(r.length - 1, 0), np.arange(len(r.length))]
+    last = r.last_step(r.support_cop)
     direction = fall_directions(r)
     ax.add_patch(plt.Rectangle((-1, -1), 2, 2, fill=False, color="k", lw=1.5, label="support of both feet"))
     for code, name in enumerate(TIP_DIRECTIONS):

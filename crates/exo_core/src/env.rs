@@ -495,7 +495,7 @@ impl ExoEnv {
         info.reward_terms = reward::terms(&self.cfg.reward, &self.cfg.stable_region, &errors, &offsets, &loaded);
         info.cop = offsets;
         info.cop_loaded = loaded;
-        info.support_cop = w.net_cop().map_or([0.0; 2], |c| w.support_offset(&c));
+        info.support_cop = w.net_cop(&cops).map_or([0.0; 2], |c| w.support_offset(&c));
         for f in 0..NUM_FEET {
             let p = w.link_pose(self.model.feet[f]) * Point3::from(cops[f].point);
             info.cop_world[f] = [p.x, p.y, p.z];

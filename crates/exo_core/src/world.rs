@@ -524,11 +524,11 @@ impl ExoWorld {
         })
     }
 
-    /// Whole-system CoP: the loaded feet's CoPs weighted by their normal forces, world frame;
-    /// `None` when neither foot bears load.
-    pub fn net_cop(&self) -> Option<Vector3<f64>> {
+    /// Whole-system CoP from the feet's CoPs `cops` (as [`Self::cops`] gives them): the loaded
+    /// ones weighted by their normal forces, world frame; `None` when neither foot bears load.
+    pub fn net_cop(&self, cops: &[Cop; NUM_FEET]) -> Option<Vector3<f64>> {
         let (mut sum, mut load) = (Vector3::zeros(), 0.0);
-        for (f, c) in self.cops().iter().enumerate().filter(|(_, c)| c.loaded) {
+        for (f, c) in cops.iter().enumerate().filter(|(_, c)| c.loaded) {
             sum += (self.link_pose(self.model.feet[f]) * Point3::from(c.point)).coords * c.normal_force;
             load += c.normal_force;
         }

@@ -31,13 +31,14 @@ fn standing_two_seconds_balances_weight_and_cop() {
         let fz: f64 = forces.iter().flatten().map(|f| f[2]).sum();
         fz_sum += fz;
         n += 1;
-        for (f, c) in w.cops().iter().enumerate() {
+        let cops = w.cops();
+        for (f, c) in cops.iter().enumerate() {
             assert!(c.loaded, "foot {f} unloaded while standing");
             let centre = w.model().foot_centre(f);
             assert!((c.point[1] - centre[1]).abs() < 0.035 && (c.point[0] - centre[0]).abs() < 0.055, "CoP {f} outside S: {:?}", c.point);
         }
         // Whole-system CoP vs CoM projection.
-        let c = w.net_cop().expect("standing on no foot");
+        let c = w.net_cop(&cops).expect("standing on no foot");
         max_cop_err = max_cop_err.max((c - w.centre_of_mass()).xy().norm());
     }
     let weight = w.total_mass() * 9.81;
@@ -80,7 +81,7 @@ fn sideways_push_moves_the_system_cop_by_its_moment() {
         }
         let h = (w.link_pose(0) * com_local).z;
         let expected = w.centre_of_mass().y + push.y * h / weight;
-        let c = w.net_cop().expect("standing on no foot");
+        let c = w.net_cop(&w.cops()).expect("standing on no foot");
         err = err.max((c.y - expected).abs());
         let [lateral, forward] = w.support_offset(&c);
         assert!((lateral - c.y / 0.145).abs() < 0.02, "lateral support offset {lateral} for CoP y {}", c.y);
@@ -88,7 +89,7 @@ fn sideways_push_moves_the_system_cop_by_its_moment() {
         assert!((forward - (c.x - mid_x) / 0.10).abs() < 0.02, "forward support offset {forward} for CoP x {}", c.x);
         n += 1;
     }
-    let c = w.net_cop().unwrap();
+    let c = w.net_cop(&w.cops()).unwrap();
     println!("sideways push {} N: CoP y {:.1} mm, |CoP - F h/(m g) - CoM| <= {:.2} mm over {n} steps", push.y, c.y * 1e3, err * 1e3);
     assert!(c.y > 0.05, "CoP moved only {} m", c.y);
     assert!(err < 0.003, "CoP off the moment balance by {err} m");
