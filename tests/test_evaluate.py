@@ -250,3 +250,25 @@ def test_leaning_the_other_way_tips_over_the_other_edge() -> None:
     for i in range(2):
         lateral, forward = r.support_cop[last[i], i]
         assert abs(forward) > 0.9 and abs(lateral) < 0.5, r.support_cop[last[i], i]
+
+
+def test_the_cop_leaves_s_after_a_push_and_comes_back_before_the_next() -> None:
+    # Case 2's pushes (up to 200 N on the waist, 100 N on each thigh and shank, 50 ms every 0.5 s)
+    # under plain PD: the force is there at the first control step after the push began and gone
+    # (20 ms decay) by 200 ms; the feet's CoPs leave S in the push's wake and return before the next.
+    from exorl.evaluate import collect, push_recovery
+
+    env = exorl.make_vec("case2", num_envs=16, seed=3, randomization="none", rsi=False, episode_cycles=1,
+                         action_mode="residual")
+    resolved = exorl.resolve_config("case2", randomization="none", rsi=False, episode_cycles=1, action_mode="residual")
+    r = collect(env, lambda obs: np.zeros((obs.shape[0], 8), np.float32), 3, env.episode_steps, 30.0, progress=False)
+    env.close()
+    region = resolved["stable_region"]
+    after = push_recovery(r, region, resolved["perturbation"])
+    t = np.array(after["time_s"])
+    assert np.allclose(t, np.arange(1, 16) / 30.0)
+    force, both = np.array(after["force_N"]), np.add(after["left"], after["right"])
+    assert force[0] > 30.0 and (force[t >= 0.2] < 0.5).all(), force
+    assert both[t <= 0.2].min() < both[-1] - 0.3, both
+    assert push_recovery(r, region, resolved["perturbation"] | {"scale": 0.0}) is None
+    assert push_recovery(r, region, resolved["perturbation"] | {"pulse_s": 0.5}) is None

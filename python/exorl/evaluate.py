@@ -16,7 +16,12 @@ initialisation): all start together, and an environment that falls is masked out
   tipped (``TIP_DIRECTIONS``: where the whole-system CoP sat on the support of both feet when the
   episode ended, see ``tip_direction``) and the environment's randomization draw (friction,
   latency, weakest motor, total mass), so a failure can be placed in the randomization space and
-  on the support polygon (figure ``falls.png``).
+  on the support polygon (figure ``falls.png``);
+- under pushes (Case 2's schedule: a push begins every ``perturbation.resample_s`` from the
+  episode's start and lasts ``pulse_s``), ``cop_in_region_after_push`` gives each foot's CoP-in-S
+  fraction against the time since the last push began, one value per control period, with the mean
+  of the largest perturbation force at that time: how a controller rides out a push (figure
+  ``push_recovery.png``; null without pushes).
 
 Controllers: ``policy`` (the checkpoint's mean action, clipped to the action bounds) and
 ``pd-reference`` (no learning: residual action 0, i.e. the PD targets are the reference pose).
@@ -209,6 +214,31 @@ def in_region(cop: np.ndarray, loaded: np.ndarray, region: dict[str, float]) -> 
     return loaded & (np.abs(cop[..., 0]) <= region["lateral"] / 2) & (np.abs(cop[..., 1]) <= region["forward"] / 2)
 
 
+def push_recovery(r: Rollout, region: dict[str, float], perturbation: dict[str, Any]) -> dict[str, Any] | None:
+    """Each foot's CoP-in-S fraction and the mean largest perturbation force (N, of any body) against
+    the time since the last push began (s, at the end of each control step, in (0, resample_s]),
+    over the steps the environments lived; None unless ``perturbation`` pushes (scale > 0 and
+    ``pulse_s < resample_s``)."""
+    resample = float(perturbation["resample_s"])
+    if perturbation["scale"] <= 0 or perturbation["pulse_s"] >= resample:
+        return None
+    t_end = np.arange(1, len(r.alive) + 1) / r.control_hz
+    since = np.mod(t_end - 1e-9, resample) + 1e-9
+    period = np.rint(since * r.control_hz).astype(np.int64)
+    inside = in_region(r.cop, r.cop_loaded, region)
+    force = np.linalg.norm(r.perturbation_forces, axis=-1).max(-1)
+    rows: dict[str, list[float]] = {"time_s": [], "left": [], "right": [], "force_N": []}
+    for k in np.unique(period):
+        m = r.alive & (period == k)[:, None]
+        if not m.any():
+            continue
+        rows["time_s"].append(float(k / r.control_hz))
+        for i, foot in enumerate(FEET):
+            rows[foot].append(float(inside[..., i][m].mean()))
+        rows["force_N"].append(float(force[m].mean()))
+    return {"resample_s": resample, "pulse_s": float(perturbation["pulse_s"]), **rows}
+
+
 def _named(values: np.ndarray, names: tuple[str, ...] | list[str]) -> dict[str, float]:
     return {n: float(v) for n, v in zip(names, values)}
 
@@ -359,6 +389,7 @@ def run(opts: EvaluateOptions) -> int:
         "human": bool(resolved["human"]["enabled"]), "cycles": opts.cycles,
         "steps_per_cycle": steps_per_cycle, "control_hz": control_hz, "stable_region": region,
         **summarize(rollout, region, list(info["joint_names"])),
+        "cop_in_region_after_push": push_recovery(rollout, region, resolved["perturbation"]),
         "rollout_wall_s": wall,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -379,9 +410,15 @@ def run(opts: EvaluateOptions) -> int:
     if summary["falls"]:
         print("  falls by reason: " + ", ".join(f"{k} {v}" for k, v in summary["falls_by_reason"].items() if v))
         print("  falls by tip direction: " + ", ".join(f"{k} {v}" for k, v in summary["falls_by_direction"].items() if v))
+    after = summary["cop_in_region_after_push"]
+    if after:
+        low = int(np.argmin(np.add(after["left"], after["right"])))
+        print(f"  CoP in S after a push (left / right): lowest {after['left'][low]:.3f} / {after['right'][low]:.3f} "
+              f"at {1000 * after['time_s'][low]:.0f} ms, {after['left'][-1]:.3f} / {after['right'][-1]:.3f} "
+              f"at {1000 * after['time_s'][-1]:.0f} ms")
     for f in files:
         print(f"  wrote {f}")
     return 0
 
 
-__all__ = ["EvaluateOptions", "EvaluationError", "Rollout", "collect", "summarize", "run"]
+__all__ = ["EvaluateOptions", "EvaluationError", "Rollout", "collect", "summarize", "push_recovery", "run"]

@@ -238,9 +238,40 @@ def falls(r: "Rollout", path: Path) -> Path:
     return _save(fig, path)
 
 
+def push_recovery(summary: dict[str, Any], path: Path) -> Path:
+    """Each foot's CoP-in-S fraction over all environments against the time since a push began
+    (``cop_in_region_after_push`` of the summary), the push's duration shaded and the mean largest
+    perturbation force beside; a note instead when the config does not push."""
+    after = summary.get("cop_in_region_after_push")
+    fig, ax = plt.subplots(figsize=(10, 5))
+    if after:
+        t = np.asarray(after["time_s"]) * 1000.0
+        overall = summary["cop_in_region_fraction"]
+        for i, foot in enumerate(("left", "right")):
+            ax.plot(t, after[foot], marker="o", color=f"C{i}", label=f"{foot} foot")
+            ax.axhline(overall[foot], color=f"C{i}", ls=":", lw=1, label=f"{foot}, whole episodes ({overall[foot]:.3f})")
+        ax.axvspan(0, after["pulse_s"] * 1000.0, color="tab:red", alpha=0.1, label="push held")
+        force = ax.twinx()
+        force.plot(t, after["force_N"], color="0.5", ls="--", label="mean largest force")
+        force.set_ylabel("mean largest perturbation force (N)", color="0.4")
+        force.set_ylim(bottom=0)
+        ax.set_xlim(0, after["resample_s"] * 1000.0)
+        ax.set_title(f"a push of {after['pulse_s'] * 1000:.0f} ms every {after['resample_s'] * 1000:.0f} ms, "
+                     f"{summary['episodes']} environments")
+        ax.legend(fontsize=8, loc="lower right")
+    else:
+        ax.text(0.5, 0.5, "no pushes in this config", transform=ax.transAxes, ha="center", va="center")
+    ax.set_ylim(0, 1.02)
+    ax.set_xlabel("time since the push began (ms, at the end of each control step)")
+    ax.set_ylabel("fraction of steps with the foot's CoP in S")
+    ax.grid(alpha=0.3)
+    fig.suptitle("Push recovery: CoP inside the stable region S after a push")
+    return _save(fig, path)
+
+
 #: Files written by ``write_all``, in order.
 FIGURES = ("joints_first_cycle.png", "cop.png", "reward_terms_actions.png", "perturbation_forces.png",
-           "strap_forces.png", "reward_statistics.png", "falls.png")
+           "strap_forces.png", "reward_statistics.png", "falls.png", "push_recovery.png")
 
 
 def write_all(r: "Rollout", summary: dict[str, Any], joints: list[str], out: Path) -> list[Path]:
@@ -254,4 +285,5 @@ def write_all(r: "Rollout", summary: dict[str, Any], joints: list[str], out: Pat
         strap_forces(r, out / FIGURES[4]),
         reward_statistics(r, out / FIGURES[5]),
         falls(r, out / FIGURES[6]),
+        push_recovery(summary, out / FIGURES[7]),
     ]
