@@ -272,3 +272,31 @@ def test_the_cop_leaves_s_after_a_push_and_comes_back_before_the_next() -> None:
     assert both[t <= 0.2].min() < both[-1] - 0.3, both
     assert push_recovery(r, region, resolved["perturbation"] | {"scale": 0.0}) is None
     assert push_recovery(r, region, resolved["perturbation"] | {"pulse_s": 0.5}) is None
+
+
+def test_the_ground_forces_balance_the_inversion_torque_about_its_axis() -> None:
+    # Standing still under constant inversion torques, each foot is in equilibrium about its
+    # inversion axis (x; the sole lies 5 cm below it: sensor spheres 4 cm down, 1 cm radius): the
+    # normal load's moment N c_lat, the lateral ground force's 0.05 F_y and the joint torque sum to
+    # zero (the left axis is -x, the right +x; the foot's weight acts through the axis). The net
+    # lateral ground force vanishes, so F_y is the squeeze pair, which carries part of the torque.
+    from exorl.evaluate import foot_squeeze
+
+    env = exorl.make_vec("case1", num_envs=3, seed=0, motion="stand", randomization="none", rsi=False,
+                         episode_cycles=1, action_mode="absolute")
+    env.reset(seed=0)
+    a = np.zeros((3, 8), np.float32)
+    a[0, [3, 7]] = 0.004
+    a[1, [3, 7]] = -0.003
+    a[2, 3] = 0.004
+    for _ in range(45):
+        info = env.step(a)[4]
+    env.close()
+    forces, cop, tau = info["sensor_forces"], info["cop"], info["torque"]
+    normal, lateral = forces[..., 2].sum(-1), forces[..., 1].sum(-1)  # (envs, feet)
+    tau_x = np.stack([-tau[:, 3], tau[:, 7]], axis=1)
+    assert (np.abs(tau_x[:, 0]) > 2.5).all(), tau
+    residual = normal * cop[..., 0] + 0.05 * lateral + tau_x
+    assert np.abs(residual).max() < 0.1, residual
+    assert np.abs(lateral.sum(1)).max() < 1.0, lateral
+    assert np.allclose(foot_squeeze(forces), -lateral[:, 0], atol=0.5)

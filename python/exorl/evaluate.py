@@ -21,7 +21,10 @@ initialisation): all start together, and an environment that falls is masked out
   episode's start and lasts ``pulse_s``), ``cop_in_region_after_push`` gives each foot's CoP-in-S
   fraction against the time since the last push began, one value per control period, with the mean
   of the largest perturbation force at that time: how a controller rides out a push (figure
-  ``push_recovery.png``; null without pushes).
+  ``push_recovery.png``; null without pushes);
+- ``foot_squeeze`` sums up the lateral force pair between the feet (``foot_squeeze``) over the
+  steps with both feet loaded: its median and 95th percentile, the fraction above ``threshold_N``,
+  and for each foot the share of its steps with the lateral CoP outside S that carry such a preload.
 
 Controllers: ``policy`` (the checkpoint's mean action, clipped to the action bounds) and
 ``pd-reference`` (no learning: residual action 0, i.e. the PD targets are the reference pose).
@@ -51,6 +54,9 @@ DRAWS = ("friction", "latency", "strength", "total_mass")
 #: corner (two edges), or with no foot on the ground.
 TIP_DIRECTIONS = ("left", "right", "forward", "backward", "forward-left", "forward-right",
                   "backward-left", "backward-right", "airborne")
+#: A foot squeeze (``foot_squeeze``) above this, N, is a lateral preload: on a foot bearing 100 N its
+#: moment alone puts the CoP 2.5 cm aside, most of the way to the border of S (3.5 cm).
+SQUEEZE_N = 50.0
 #: A whole-system CoP this far out (fraction of the support's half-width or half-length) is on that edge.
 EDGE = 0.75
 
@@ -135,8 +141,11 @@ class Rollout:
         step (its fall, for an env that fell)."""
         return a[np.maximum(self.length - 1, 0), np.arange(len(self.length))]
 
+    sensor_forces: np.ndarray
+    """(T, N, 2 feet, 4 sensors, 3) ground force on each sensor, its foot's frame, N."""
+
     RECORDED = ("reward_terms", "cop", "cop_loaded", "support_cop", "joint_pos", "ref_pos", "torque",
-                "perturbation_forces", "strap_forces")
+                "perturbation_forces", "strap_forces", "sensor_forces")
 
 
 def collect(env: exorl.SquatVecEnv, act: Callable[[np.ndarray], np.ndarray], seed: int,
@@ -204,6 +213,17 @@ def tip_direction(support_cop: np.ndarray, loaded: np.ndarray) -> np.ndarray:
     return np.where(loaded.any(-1), code, TIP_DIRECTIONS.index("airborne"))
 
 
+def foot_squeeze(sensor_forces: np.ndarray) -> np.ndarray:
+    """(…) lateral force pair between the two feet, N, from the sensor forces (…, 2 feet, sensors,
+    3; foot frames, y to the left): half the difference of the ground's lateral forces on the right
+    and on the left foot, positive when the ground presses the feet towards each other. Without hip
+    ab/adduction the pelvis and legs are one rigid frame in the frontal plane, closed through the
+    ground, so this pair is in equilibrium at any size; its moment about each inversion axis (the
+    sole lies 5 cm below it) moves that foot's CoP sideways, to the outer edge when positive."""
+    fy = sensor_forces[..., 1].sum(-1)
+    return (fy[..., 1] - fy[..., 0]) / 2
+
+
 def fall_directions(r: Rollout) -> np.ndarray:
     """(N,) ``TIP_DIRECTIONS`` index of each env's last step (meaningful where ``r.fell``)."""
     return tip_direction(r.last_step(r.support_cop), r.last_step(r.cop_loaded))
@@ -215,7 +235,8 @@ def in_region(cop: np.ndarray, loaded: np.ndarray, region: dict[str, float]) -> 
 
 
 def push_recovery(r: Rollout, region: dict[str, float], perturbation: dict[str, Any]) -> dict[str, Any] | None:
-    """Each foot's CoP-in-S fraction and the mean largest perturbation force (N, of any body) against
+    """Each foot's CoP-in-S fraction, the mean largest perturbation force (N, of any body) and the mean
+    absolute foot squeeze (N, ``foot_squeeze``) against
     the time since the last push began (s, at the end of each control step, in (0, resample_s]),
     over the steps the environments lived; None unless ``perturbation`` pushes (scale > 0 and
     ``pulse_s < resample_s``)."""
@@ -227,7 +248,8 @@ def push_recovery(r: Rollout, region: dict[str, float], perturbation: dict[str, 
     period = np.rint(since * r.control_hz).astype(np.int64)
     inside = in_region(r.cop, r.cop_loaded, region)
     force = np.linalg.norm(r.perturbation_forces, axis=-1).max(-1)
-    rows: dict[str, list[float]] = {"time_s": [], "left": [], "right": [], "force_N": []}
+    squeeze = np.abs(foot_squeeze(r.sensor_forces))
+    rows: dict[str, list[float]] = {"time_s": [], "left": [], "right": [], "force_N": [], "squeeze_N": []}
     for k in np.unique(period):
         m = r.alive & (period == k)[:, None]
         if not m.any():
@@ -236,6 +258,7 @@ def push_recovery(r: Rollout, region: dict[str, float], perturbation: dict[str, 
         for i, foot in enumerate(FEET):
             rows[foot].append(float(inside[..., i][m].mean()))
         rows["force_N"].append(float(force[m].mean()))
+        rows["squeeze_N"].append(float(squeeze[m].mean()))
     return {"resample_s": resample, "pulse_s": float(perturbation["pulse_s"]), **rows}
 
 
@@ -274,6 +297,9 @@ def summarize(r: Rollout, region: dict[str, float], joints: list[str]) -> dict[s
         corr = 0.0
     s = lat_l + lat_r if lat_l.size else np.zeros(1)
     terms = (r.reward_terms * m).sum((0, 1)) / lived
+    squeeze = np.abs(foot_squeeze(r.sensor_forces))[both_loaded]
+    lateral_out = both_loaded[..., None] & (np.abs(r.cop[..., 0]) > region["lateral"] / 2)
+    preloaded = (np.abs(foot_squeeze(r.sensor_forces)) > SQUEEZE_N)[..., None] & lateral_out
     return {
         "episodes": int(N),
         **_falls(r, joints),
@@ -291,6 +317,14 @@ def summarize(r: Rollout, region: dict[str, float], joints: list[str]) -> dict[s
         "rms_tracking_error": _named(rms, joints),
         "peak_perturbation_force": force_peaks(r.perturbation_forces),
         "peak_strap_force": force_peaks(r.strap_forces),
+        "foot_squeeze": {
+            "median_abs_N": float(np.median(squeeze)) if squeeze.size else 0.0,
+            "p95_abs_N": float(np.percentile(squeeze, 95)) if squeeze.size else 0.0,
+            "over_threshold_fraction": float((squeeze > SQUEEZE_N).mean()) if squeeze.size else 0.0,
+            "threshold_N": SQUEEZE_N,
+            "lateral_exits_under_preload": _named(
+                preloaded.sum((0, 1)) / np.maximum(lateral_out.sum((0, 1)), 1), FEET),
+        },
         "cop_lateral_symmetry": {
             "mean_left": float(lat_l.mean()) if lat_l.size else 0.0,
             "mean_right": float(lat_r.mean()) if lat_r.size else 0.0,
@@ -421,4 +455,4 @@ def run(opts: EvaluateOptions) -> int:
     return 0
 
 
-__all__ = ["EvaluateOptions", "EvaluationError", "Rollout", "collect", "summarize", "push_recovery", "run"]
+__all__ = ["EvaluateOptions", "EvaluationError", "Rollout", "collect", "summarize", "push_recovery", "foot_squeeze", "run"]

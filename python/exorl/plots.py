@@ -240,8 +240,9 @@ def falls(r: "Rollout", path: Path) -> Path:
 
 def push_recovery(summary: dict[str, Any], path: Path) -> Path:
     """Each foot's CoP-in-S fraction over all environments against the time since a push began
-    (``cop_in_region_after_push`` of the summary), the push's duration shaded and the mean largest
-    perturbation force beside; a note instead when the config does not push."""
+    (``cop_in_region_after_push`` of the summary), the push's duration shaded, and beside them the
+    mean largest perturbation force and the mean foot squeeze; a note instead when the config does
+    not push."""
     after = summary.get("cop_in_region_after_push")
     fig, ax = plt.subplots(figsize=(10, 5))
     if after:
@@ -252,9 +253,11 @@ def push_recovery(summary: dict[str, Any], path: Path) -> Path:
             ax.axhline(overall[foot], color=f"C{i}", ls=":", lw=1, label=f"{foot}, whole episodes ({overall[foot]:.3f})")
         ax.axvspan(0, after["pulse_s"] * 1000.0, color="tab:red", alpha=0.1, label="push held")
         force = ax.twinx()
-        force.plot(t, after["force_N"], color="0.5", ls="--", label="mean largest force")
-        force.set_ylabel("mean largest perturbation force (N)", color="0.4")
+        force.plot(t, after["force_N"], color="0.5", ls="--", label="largest push force")
+        force.plot(t, after["squeeze_N"], color="tab:purple", ls="-.", label="|foot squeeze|")
+        force.set_ylabel("mean force (N)")
         force.set_ylim(bottom=0)
+        force.legend(fontsize=8, loc="upper right")
         ax.set_xlim(0, after["resample_s"] * 1000.0)
         ax.set_title(f"a push of {after['pulse_s'] * 1000:.0f} ms every {after['resample_s'] * 1000:.0f} ms, "
                      f"{summary['episodes']} environments")
