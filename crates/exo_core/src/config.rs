@@ -187,6 +187,32 @@ pub struct PerturbationConfig {
     pub smoothing_s: f64,
 }
 
+/// How the foot sensors meet the ground.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactModel {
+    /// Rapier's rigid contacts with Coulomb friction.
+    Rigid,
+    /// Elastic pads ([`crate::contact`]).
+    Compliant,
+}
+
+/// Foot-ground contact; the stiffnesses and dampings are per sensor pad and used by `compliant` only.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ContactConfig {
+    /// Contact model.
+    pub model: ContactModel,
+    /// Pad stiffness against compression, N/m.
+    pub normal_stiffness: f64,
+    /// Pad damping against compression, N·s/m.
+    pub normal_damping: f64,
+    /// Pad stiffness against shear, N/m.
+    pub shear_stiffness: f64,
+    /// Pad damping against shear, N·s/m.
+    pub shear_damping: f64,
+}
+
 /// Human coupling (Case 3): springs, straps and the human's passive joints.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -267,6 +293,7 @@ pub struct BatchConfig {
 #[allow(missing_docs)]
 pub struct EnvConfig {
     pub sim: SimConfig,
+    pub contact: ContactConfig,
     pub model: ModelConfig,
     pub pd: PdConfig,
     pub action: ActionConfig,
@@ -373,6 +400,12 @@ impl EnvConfig {
         }
         if self.sim.solver_iterations == 0 {
             return bad("sim.solver_iterations must be at least 1".into());
+        }
+        let c = &self.contact;
+        for (name, v) in [("normal_stiffness", c.normal_stiffness), ("normal_damping", c.normal_damping), ("shear_stiffness", c.shear_stiffness), ("shear_damping", c.shear_damping)] {
+            if !(v.is_finite() && (v > 0.0 || (v == 0.0 && name.ends_with("damping")))) {
+                return bad(format!("contact.{name} must be positive and finite (dampings may be 0), got {v}"));
+            }
         }
         if self.episode.cycles == 0 {
             return bad("episode.cycles must be at least 1".into());

@@ -14,7 +14,7 @@
 //! p, v and c are sensed `latency` seconds before the control step (rounded to physics steps).
 //! [`observation_mirror`] maps an observation to that of the left-right mirror image.
 
-use crate::config::{ActionMode, EnvConfig};
+use crate::config::{ActionMode, ContactModel, EnvConfig};
 use crate::control::{interpolate, LowPass, PdGains};
 use crate::error::Result;
 use crate::model::Model;
@@ -224,6 +224,7 @@ fn world_params(cfg: &EnvConfig, s: &Sample, human: &Option<Arc<HumanModel>>) ->
         com_scale: s.com.clone(),
         fixed_root: false,
         sensor_window: cfg.substeps(),
+        pads: (cfg.contact.model == ContactModel::Compliant).then(|| cfg.contact.clone()),
     }
 }
 

@@ -1,13 +1,15 @@
 //! exo_core: simulation of a lower-extremity exoskeleton squatting, for reinforcement learning.
 //!
 //! A URDF model ([`model`]) becomes a Rapier multibody world ([`world`]) driven by the paper's
-//! PD law ([`control`]); four force sensors per foot give the centre of pressure ([`cop`]).
+//! PD law ([`control`]); four force sensors per foot, on rigid or elastic contacts ([`contact`]), give the centre of
+//! pressure ([`cop`]).
 #![warn(missing_docs)]
 
 pub mod control;
 mod coupling;
 pub mod batch;
 pub mod config;
+pub mod contact;
 pub mod cop;
 pub mod env;
 pub mod error;

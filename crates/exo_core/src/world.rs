@@ -3,7 +3,8 @@
 
 use crate::control::{PdGains, StablePd};
 use crate::cop::{cop, Cop};
-use crate::config::HumanConfig;
+use crate::config::{ContactConfig, HumanConfig};
+use crate::contact::Pad;
 use crate::coupling::HumanCoupling;
 use crate::error::{ExoError, Result};
 use crate::human::HumanModel;
@@ -53,6 +54,8 @@ pub struct WorldParams {
     pub human: Option<HumanParams>,
     /// Physics steps the sensor forces are averaged over (the env uses one control step).
     pub sensor_window: usize,
+    /// Elastic sensor pads on the ground ([`crate::contact`]); `None`: Rapier's rigid contacts.
+    pub pads: Option<ContactConfig>,
 }
 
 /// The human of Case 3 and its coupling parameters.
@@ -82,6 +85,7 @@ impl Default for WorldParams {
             fixed_root: false,
             human: None,
             sensor_window: 30,
+            pads: None,
         }
     }
 }
@@ -120,6 +124,11 @@ pub struct ExoWorld {
     force_window: Vec<[[Vector3<f64>; SENSORS_PER_FOOT]; NUM_FEET]>,
     force_window_len: usize,
     force_slot: usize,
+    /// The elastic pads' parameters and Coulomb coefficient, when the sensors stand on pads.
+    pads: Option<(ContactConfig, f64)>,
+    pad_state: [[Pad; SENSORS_PER_FOOT]; NUM_FEET],
+    /// Ground force on each pad over the last step, world frame, N.
+    pad_forces: [[Vector3<f64>; SENSORS_PER_FOOT]; NUM_FEET],
 }
 
 pub(crate) fn vec3(v: &Vector3<f64>) -> Vector {
@@ -261,13 +270,15 @@ impl ExoWorld {
             masses.push(mass);
         }
         let mut sensors = [[ground; SENSORS_PER_FOOT]; NUM_FEET];
+        // On pads the sensors' own forces stand the feet on the ground; their colliders stay out of it.
+        let sensor_groups = if params.pads.is_some() { InteractionGroups::none() } else { robot_groups };
         for (f, &foot) in model.feet.iter().enumerate() {
             for (s, sensor) in model.sensors[f].iter().enumerate() {
                 let c = ColliderBuilder::ball(sensor.radius as Real)
                     .translation(Vector::new(sensor.centre[0] as Real, sensor.centre[1] as Real, sensor.centre[2] as Real))
                     .density(0.0)
                     .friction(params.friction as Real)
-                    .collision_groups(robot_groups);
+                    .collision_groups(sensor_groups);
                 sensors[f][s] = world.insert_collider(c, Some(bodies[foot]));
             }
         }
@@ -332,6 +343,9 @@ impl ExoWorld {
             force_window: Vec::with_capacity(params.sensor_window.max(1)),
             force_window_len: params.sensor_window.max(1),
             force_slot: 0,
+            pads: params.pads.clone().map(|c| (c, params.friction)),
+            pad_state: [[Pad::default(); SENSORS_PER_FOOT]; NUM_FEET],
+            pad_forces: [[Vector3::zeros(); SENSORS_PER_FOOT]; NUM_FEET],
         })
     }
 
@@ -450,6 +464,7 @@ impl ExoWorld {
         if let Some(h) = &mut self.human {
             h.apply(&mut self.world.bodies);
         }
+        self.press_pads();
         self.world.step();
         self.record_sensor_forces();
         let human = self.human.as_ref().map_or(&[][..], |h| h.bodies.as_slice());
@@ -463,6 +478,24 @@ impl ExoWorld {
             self.torque[k] = self.splits[k].applied(v_after[k]);
         }
         self.time += self.dt();
+    }
+
+    /// On pads: adds each pad's ground force, from the state at the start of the step, at its
+    /// sensor sphere's lowest point.
+    fn press_pads(&mut self) {
+        let Some((cfg, mu)) = &self.pads else { return };
+        for (f, &foot) in self.model.feet.iter().enumerate() {
+            let rb = &mut self.world.bodies[self.bodies[foot]];
+            let pose = to_iso(rb.position());
+            for (s, sensor) in self.model.sensors[f].iter().enumerate() {
+                let centre = pose * Point3::new(sensor.centre[0], sensor.centre[1], sensor.centre[2]);
+                let low = centre.coords - Vector3::z() * sensor.radius;
+                let v = na_vec(rb.velocity_at_point(vec3(&low)));
+                let force = self.pad_state[f][s].force(cfg, *mu, &low, &v);
+                rb.add_force_at_point(vec3(&force), vec3(&low), false);
+                self.pad_forces[f][s] = force;
+            }
+        }
     }
 
     /// Force (N, world frame) the ground exerted on collider `c` over the last step:
@@ -504,7 +537,10 @@ impl ExoWorld {
 
     /// Records this step's ground force on every sensor (world frame) into the averaging window.
     fn record_sensor_forces(&mut self) {
-        let step: [[Vector3<f64>; SENSORS_PER_FOOT]; NUM_FEET] = std::array::from_fn(|f| std::array::from_fn(|s| self.ground_force(self.sensors[f][s])));
+        let step: [[Vector3<f64>; SENSORS_PER_FOOT]; NUM_FEET] = match self.pads {
+            Some(_) => self.pad_forces,
+            None => std::array::from_fn(|f| std::array::from_fn(|s| self.ground_force(self.sensors[f][s]))),
+        };
         if self.force_window.len() < self.force_window_len {
             self.force_window.push(step);
         } else {

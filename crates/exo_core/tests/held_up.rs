@@ -1,5 +1,8 @@
 //! Feet in the air (pelvis held in a rig) under noisy PD targets: the stable PD must not chatter.
 
+mod common;
+
+use common::both_contacts;
 use exo_core::kinematics::grounded_root;
 use exo_core::names::NUM_JOINTS;
 use exo_core::world::{ExoWorld, WorldParams};
@@ -62,10 +65,16 @@ fn same_inputs_same_trajectory() {
 
 #[test]
 fn friction_balances_a_horizontal_push() {
+    for (name, params) in both_contacts() {
+        friction_balances(name, &params);
+    }
+}
+
+fn friction_balances(name: &str, params: &WorldParams) {
     let model = Arc::new(Model::bundled_exo().unwrap());
     let q = [0.0; NUM_JOINTS];
     let root = grounded_root(&model, &q);
-    let mut w = ExoWorld::new(model, &WorldParams::default(), &root, &q).unwrap();
+    let mut w = ExoWorld::new(model, params, &root, &q).unwrap();
     let push = rapier3d::na::Vector3::new(10.0, 0.0, 0.0);
     let mut fx = 0.0;
     for t in 0..1800 {
@@ -76,28 +85,30 @@ fn friction_balances_a_horizontal_push() {
             fx += w.sensor_forces().iter().flatten().map(|f| f[0]).sum::<f64>() / 300.0;
         }
     }
-    assert!((fx + 10.0).abs() < 0.2, "ground friction {fx} N against a 10 N push");
+    assert!((fx + 10.0).abs() < 0.2, "{name}: ground friction {fx} N against a 10 N push");
 }
 
 #[test]
 fn friction_limits_slip() {
     // 10 N forward on the pelvis: held by mu = 1 (up to 200 N), not by mu = 0.02 (4 N).
-    let slide = |mu: f64| {
-        let model = Arc::new(Model::bundled_exo().unwrap());
-        let q = [0.0; NUM_JOINTS];
-        let root = grounded_root(&model, &q);
-        let params = WorldParams { friction: mu, ..WorldParams::default() };
-        let mut w = ExoWorld::new(model, &params, &root, &q).unwrap();
-        let foot = w.model().feet[0];
-        let x0 = w.link_pose(foot).translation.x;
-        for _ in 0..900 {
-            w.add_force(0, &rapier3d::na::Vector3::new(10.0, 0.0, 0.0));
-            w.step(&q);
-        }
-        w.link_pose(foot).translation.x - x0
-    };
-    let (grippy, slippery) = (slide(1.0), slide(0.02));
-    assert!(grippy.abs() < 0.002, "feet moved {grippy} m on mu = 1");
-    // Net 10 - 4 N on 20.4 kg for 1 s: about 0.15 m.
-    assert!(slippery > 0.08, "feet slid only {slippery} m on mu = 0.02");
+    for (name, base) in both_contacts() {
+        let slide = |mu: f64| {
+            let model = Arc::new(Model::bundled_exo().unwrap());
+            let q = [0.0; NUM_JOINTS];
+            let root = grounded_root(&model, &q);
+            let params = WorldParams { friction: mu, ..base.clone() };
+            let mut w = ExoWorld::new(model, &params, &root, &q).unwrap();
+            let foot = w.model().feet[0];
+            let x0 = w.link_pose(foot).translation.x;
+            for _ in 0..900 {
+                w.add_force(0, &rapier3d::na::Vector3::new(10.0, 0.0, 0.0));
+                w.step(&q);
+            }
+            w.link_pose(foot).translation.x - x0
+        };
+        let (grippy, slippery) = (slide(1.0), slide(0.02));
+        assert!(grippy.abs() < 0.002, "{name}: feet moved {grippy} m on mu = 1");
+        // Net 10 - 4 N on 20.4 kg for 1 s: about 0.15 m.
+        assert!(slippery > 0.08, "{name}: feet slid only {slippery} m on mu = 0.02");
+    }
 }

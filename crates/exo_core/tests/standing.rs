@@ -1,5 +1,8 @@
 //! Standing under PD: the sensors carry the weight, the CoP sits under the CoM, nothing drifts.
 
+mod common;
+
+use common::both_contacts;
 use exo_core::kinematics::grounded_root;
 use exo_core::names::NUM_JOINTS;
 use exo_core::world::{ExoWorld, WorldParams};
@@ -16,7 +19,13 @@ fn standing_world(params: &WorldParams) -> ExoWorld {
 
 #[test]
 fn standing_two_seconds_balances_weight_and_cop() {
-    let mut w = standing_world(&WorldParams::default());
+    for (name, params) in both_contacts() {
+        standing_balances_weight_and_cop(name, &params);
+    }
+}
+
+fn standing_balances_weight_and_cop(name: &str, params: &WorldParams) {
+    let mut w = standing_world(params);
     let q = [0.0; NUM_JOINTS];
     let z0 = w.link_pose(0).translation.z;
     let steps = 1800;
@@ -43,7 +52,7 @@ fn standing_two_seconds_balances_weight_and_cop() {
     }
     let weight = w.total_mass() * 9.81;
     let rel = (fz_sum / n as f64 / weight - 1.0).abs();
-    println!("standing: |F/mg - 1| = {rel:.4}, max |CoP - CoM| = {:.2} mm, pelvis drift {:.2} mm", max_cop_err * 1e3, max_drift * 1e3);
+    println!("standing on {name}: |F/mg - 1| = {rel:.4}, max |CoP - CoM| = {:.2} mm, pelvis drift {:.2} mm", max_cop_err * 1e3, max_drift * 1e3);
     assert!(rel < 0.01, "vertical sensor force off weight by {rel}");
     assert!(max_cop_err < 0.003, "CoP off CoM projection by {max_cop_err} m");
     assert!(max_drift < 0.002, "pelvis drifted {max_drift} m");
@@ -93,4 +102,34 @@ fn sideways_push_moves_the_system_cop_by_its_moment() {
     println!("sideways push {} N: CoP y {:.1} mm, |CoP - F h/(m g) - CoM| <= {:.2} mm over {n} steps", push.y, c.y * 1e3, err * 1e3);
     assert!(c.y > 0.05, "CoP moved only {} m", c.y);
     assert!(err < 0.003, "CoP off the moment balance by {err} m");
+}
+
+#[test]
+fn on_pads_an_inversion_torque_on_both_ankles_moves_both_cops() {
+    // Both ankles inverted 0.004 rad against flat feet. Each foot balances the torque about its
+    // inversion axis by its normal load (N c_lat) and by the lateral force at its sole 5 cm below
+    // (the squeeze). On pads the foot rolls (compression, k_n y^2 per pad) far more readily than
+    // its sole shears (k_t h^2, 10x softer and at a similar arm), so the CoPs move; on rigid contacts
+    // the split is the solver's (printed, not asserted).
+    for (name, params) in both_contacts() {
+        let mut w = standing_world(&params);
+        let mut target = [0.0; NUM_JOINTS];
+        target[3] = 0.004;
+        target[7] = 0.004;
+        for _ in 0..1800 {
+            w.step(&target);
+        }
+        let (forces, cops, tau) = (w.sensor_forces(), w.cops(), w.torques());
+        for (f, joint) in [(0, 3), (1, 7)] {
+            let normal: f64 = forces[f].iter().map(|s| s[2]).sum();
+            let shift = normal * (cops[f].point[1] - w.model().foot_centre(f)[1]);
+            let squeeze: f64 = forces[f].iter().map(|s| s[1]).sum();
+            println!("{name}, foot {f}: torque {:.2} N m, N c_lat {shift:.2} N m, lateral force {squeeze:.1} N", tau[joint]);
+            if name == "pads" {
+                assert!(tau[joint].abs() > 1.0, "no inversion torque: {}", tau[joint]);
+                assert!((shift.abs() / tau[joint].abs()) > 0.8, "CoP moved by {shift} N m of a {} N m torque", tau[joint]);
+                assert!(squeeze.abs() < 10.0, "squeeze {squeeze} N on pads");
+            }
+        }
+    }
 }
