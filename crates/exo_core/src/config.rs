@@ -460,5 +460,10 @@ mod tests {
         let e = EnvConfig::resolve("case1", r#"{"rsi": 3}"#).unwrap_err().to_string();
         assert!(e.contains("episode.rsi"), "{e}");
         assert!(EnvConfig::resolve("case9", "").unwrap_err().to_string().contains("case1"));
+        let e = EnvConfig::resolve("case1", r#"{"contact.model": "spongy"}"#).unwrap_err().to_string();
+        assert!(e.contains("spongy"), "{e}");
+        let e = EnvConfig::resolve("case1", r#"{"contact.shear_stiffness": 0}"#).unwrap_err().to_string();
+        assert!(e.contains("contact.shear_stiffness"), "{e}");
+        assert_eq!(EnvConfig::resolve("case1", r#"{"contact.model": "compliant"}"#).unwrap().contact.model, ContactModel::Compliant);
     }
 }

@@ -5,8 +5,8 @@ use exo_core::config::EnvConfig;
 use exo_core::env::OBS_DIM;
 use rand::{Rng, SeedableRng};
 
-fn rollout(seed: u64, threads: usize) -> Vec<u32> {
-    let cfg = EnvConfig::resolve("case2", &format!(r#"{{"randomization": "train", "num_threads": {threads}}}"#)).unwrap();
+fn rollout(seed: u64, threads: usize, contact: &str) -> Vec<u32> {
+    let cfg = EnvConfig::resolve("case2", &format!(r#"{{"randomization": "train", "num_threads": {threads}, "contact.model": "{contact}"}}"#)).unwrap();
     let n = 4;
     let mut b = BatchEnv::new(cfg, n, seed).unwrap();
     let (lo, hi) = b.action_bounds();
@@ -26,8 +26,10 @@ fn rollout(seed: u64, threads: usize) -> Vec<u32> {
 
 #[test]
 fn bit_identical_across_runs_and_thread_counts() {
-    let one = rollout(5, 1);
-    assert_eq!(one, rollout(5, 1));
-    assert_eq!(one, rollout(5, 2));
-    assert_ne!(one, rollout(6, 1));
+    for contact in ["rigid", "compliant"] {
+        let one = rollout(5, 1, contact);
+        assert_eq!(one, rollout(5, 1, contact), "{contact}");
+        assert_eq!(one, rollout(5, 2, contact), "{contact}");
+        assert_ne!(one, rollout(6, 1, contact), "{contact}");
+    }
 }
