@@ -258,9 +258,9 @@ def test_the_cop_leaves_s_after_a_push_and_comes_back_before_the_next() -> None:
     # (20 ms decay) by 200 ms; the feet's CoPs leave S in the push's wake and return before the next.
     from exorl.evaluate import collect, push_recovery
 
-    env = exorl.make_vec("case2", num_envs=16, seed=3, randomization="none", rsi=False, episode_cycles=1,
-                         action_mode="residual")
-    resolved = exorl.resolve_config("case2", randomization="none", rsi=False, episode_cycles=1, action_mode="residual")
+    conditions = dict(randomization="none", rsi=False, episode_cycles=1, action_mode="residual")
+    env = exorl.make_vec("case2", num_envs=16, seed=3, **conditions)
+    resolved = exorl.resolve_config("case2", **conditions)
     r = collect(env, lambda obs: np.zeros((obs.shape[0], 8), np.float32), 3, env.episode_steps, 30.0, progress=False)
     env.close()
     region = resolved["stable_region"]

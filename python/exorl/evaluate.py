@@ -297,9 +297,10 @@ def summarize(r: Rollout, region: dict[str, float], joints: list[str]) -> dict[s
         corr = 0.0
     s = lat_l + lat_r if lat_l.size else np.zeros(1)
     terms = (r.reward_terms * m).sum((0, 1)) / lived
-    squeeze = np.abs(foot_squeeze(r.sensor_forces))[both_loaded]
+    squeeze_all = np.abs(foot_squeeze(r.sensor_forces))
+    squeeze = squeeze_all[both_loaded]
     lateral_out = both_loaded[..., None] & (np.abs(r.cop[..., 0]) > region["lateral"] / 2)
-    preloaded = (np.abs(foot_squeeze(r.sensor_forces)) > SQUEEZE_N)[..., None] & lateral_out
+    preloaded = (squeeze_all > SQUEEZE_N)[..., None] & lateral_out
     return {
         "episodes": int(N),
         **_falls(r, joints),

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from exorl._core import FALL_REASONS  # noqa: E402
-from exorl.config import FORCE_BODIES, REWARD_TERMS  # noqa: E402
+from exorl.config import FEET, FORCE_BODIES, REWARD_TERMS  # noqa: E402
 from exorl.evaluate import TIP_DIRECTIONS, fall_directions  # noqa: E402
 
 if TYPE_CHECKING:
@@ -248,7 +248,7 @@ def push_recovery(summary: dict[str, Any], path: Path) -> Path:
     if after:
         t = np.asarray(after["time_s"]) * 1000.0
         overall = summary["cop_in_region_fraction"]
-        for i, foot in enumerate(("left", "right")):
+        for i, foot in enumerate(FEET):
             ax.plot(t, after[foot], marker="o", color=f"C{i}", label=f"{foot} foot")
             ax.axhline(overall[foot], color=f"C{i}", ls=":", lw=1, label=f"{foot}, whole episodes ({overall[foot]:.3f})")
         ax.axvspan(0, after["pulse_s"] * 1000.0, color="tab:red", alpha=0.1, label="push held")
