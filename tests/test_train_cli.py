@@ -7,6 +7,9 @@ import sys
 import time
 import tomllib
 
+from pathlib import Path
+
+import numpy as np
 import pytest
 import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
@@ -15,12 +18,16 @@ import exorl
 from exorl.cli import main
 from exorl.ppo.checkpoint import latest_checkpoint
 from exorl.config import parse_assignments
+from exorl.policy_io import load_for_env
 from exorl.train import TrainOptions, plan_run
 
 ENVS, ROLLOUT, MINIBATCH, EPOCHS = 4, 64, 32, 2
 TINY = ["--num-envs", str(ENVS), "--env", "episode_cycles=1", "--no-progress",
         "--ppo", f"rollout_size={ROLLOUT}", f"minibatch_size={MINIBATCH}", f"num_epochs={EPOCHS}",
         "actor_hidden=[32, 32]", "critic_hidden=[32, 32]", "--env-threads", "1"]
+
+
+POLICIES = Path(__file__).resolve().parents[1] / "policies"
 
 
 def train(*args):
@@ -133,6 +140,39 @@ def test_resume_refuses_changed_action_settings_and_networks(tmp_path, capsys):
     assert "does not fit" in capsys.readouterr().err
     assert main(["train", "--out", str(out), "--resume", "--config", "case2"]) == 2
     assert "trained with --config 'case1'" in capsys.readouterr().err
+
+
+def test_init_from_a_shipped_policy_fine_tunes_it_with_fresh_counters(tmp_path):
+    shipped = POLICIES / "case1" / "policy.pt"
+    out = tmp_path / "tune"
+    assert main(["train", "--init-from", str(shipped), "--out", str(out), "--total-steps", "64",
+                 "--num-envs", "4", "--env-threads", "1", "--no-progress", "--env", "episode_cycles=1",
+                 "--ppo", "rollout_size=64", "minibatch_size=32", "num_epochs=1"]) == 0
+    saved = tomllib.loads((out / "config.toml").read_text())
+    assert saved["run"]["init_from"] == str(shipped) and saved["run"]["config"] == "case1"
+    tuned = torch.load(out / "model_000001.pt", weights_only=True)
+    assert (tuned["global_step"], tuned["num_updates"]) == (64, 1)
+    # the shipped policy's residuals, not a fresh network's zero output, moved by one small update
+    obs = exorl.make_vec("case1", num_envs=8, seed=3, randomization="train").reset(seed=3)[0]
+    ship, new = (load_for_env(p, obs.shape[1], 8).act(obs) for p in (shipped, out / "model_000001.pt"))
+    assert np.abs(ship).max() > 0.02
+    assert np.abs(new - ship).max() < 0.1 * np.abs(ship).max()
+
+
+def test_init_from_refuses_resume_a_missing_file_and_another_action_interface(tmp_path, capsys):
+    src = tmp_path / "src"
+    assert train("--total-steps", ROLLOUT, "--out", src) == 0
+    ckpt = src / "model_000001.pt"
+    assert train("--total-steps", ROLLOUT, "--out", src, "--resume", "--init-from", ckpt) == 2
+    assert "--init-from starts a new run" in capsys.readouterr().err
+    assert train("--total-steps", ROLLOUT, "--out", tmp_path / "a", "--init-from", tmp_path / "none.pt") == 2
+    assert "no checkpoint at" in capsys.readouterr().err
+    assert train("--total-steps", ROLLOUT, "--out", tmp_path / "b", "--init-from", ckpt,
+                 "--env", "action_mode=absolute") == 2
+    assert "action.mode" in capsys.readouterr().err
+    assert train("--total-steps", ROLLOUT, "--out", tmp_path / "c", "--init-from", ckpt,
+                 "--ppo", "actor_hidden=[16]") == 2
+    assert "does not fit" in capsys.readouterr().err
 
 
 def test_options_parse_json_values_and_name_the_default_folder():

@@ -5,6 +5,10 @@ config; written atomically), TensorBoard events, ``curve.csv`` (the learning cur
 ``model_<updates>.pt`` (every ``--save-every`` updates, at the end and on Ctrl-C or SIGTERM).
 ``--resume`` continues the run in ``--out`` from its last checkpoint: networks, optimiser, normaliser,
 step counters and timings; options not given on the command line come from the run's ``config.toml``.
+``--init-from CHECKPOINT`` starts a new run (a fine-tune) from another run's checkpoint or a shipped
+``policy.pt``: its networks, action std and normaliser, its preset and PPO settings (env overrides
+included) unless given, a fresh optimiser and counters; the env must keep the checkpoint's interface
+(``exorl.policy_io.INTERFACE_KEYS``).
 
 Threads: the env steps its envs on ``--env-threads`` rayon threads (0 = one per core) and torch uses
 ``--torch-threads`` (default 1) for inference and updates. The two phases alternate, so the env gets
@@ -59,6 +63,9 @@ class TrainOptions:
         "help": "run folder (default runs/<config>_<preset>_s<seed>_<date-time>)"})
     resume: bool = field(default=False, metadata={
         "help": "continue the run in --out from its last checkpoint (optimiser, normaliser, counters)"})
+    init_from: str | None = field(default=None, metadata={
+        "help": "start a new run from this checkpoint (a model_*.pt or a shipped policy.pt): its networks, "
+                "action std and normaliser, its preset and PPO settings unless given; fresh optimiser and counters"})
     seed: int | None = field(default=None, metadata={
         "help": "seed of torch and of the envs (default 0; with --resume, the run's)"})
     env: list[str] = field(default_factory=list, metadata={
@@ -118,14 +125,24 @@ class RunPlan:
     out: Path
     saved: dict[str, Any] | None
     """The run folder's ``config.toml`` when resuming (None for a new run)."""
+    init: dict[str, Any] | None = None
+    """The ``--init-from`` checkpoint's contents (None without it)."""
 
 
 def plan_run(opts: TrainOptions) -> RunPlan:
     """Resolve the options: preset (or, on resume, the run's saved settings), then ``--ppo``,
     ``--env``, ``--total-steps``, ``--num-envs``; check the run folder."""
     from exorl.ppo import PPOConfig, latest_checkpoint
+    from exorl.ppo.checkpoint import CheckpointError, load_checkpoint
 
-    saved = None
+    saved, init = None, None
+    if opts.init_from is not None:
+        if opts.resume:
+            raise ConfigError("--init-from starts a new run; --resume continues one: give one of them")
+        try:
+            init = load_checkpoint(opts.init_from)
+        except CheckpointError as e:
+            raise ConfigError(f"--init-from: {e}") from e
     if opts.resume:
         if opts.out is None:
             raise ConfigError("--resume needs --out, the run folder to continue")
@@ -137,7 +154,7 @@ def plan_run(opts: TrainOptions) -> RunPlan:
             import tomllib
 
             saved = tomllib.loads(path.read_text())
-    run = (saved or {}).get("run", {})
+    run = (saved or {}).get("run", {}) or (init or {}).get("run", {})
     for name in ("config", "preset"):
         given = getattr(opts, name)
         if saved is not None and given is not None and given != run.get(name):
@@ -145,9 +162,14 @@ def plan_run(opts: TrainOptions) -> RunPlan:
                               f"{run.get(name)!r}, not {given!r}")
     config = opts.config or run.get("config", "case1")
     preset = opts.preset or run.get("preset", "fast")
-    seed = opts.seed if opts.seed is not None else int(run.get("seed", 0))
+    seed = opts.seed if opts.seed is not None else (int(run.get("seed", 0)) if saved is not None else 0)
 
-    ppo = dict(saved["ppo"]) if saved is not None else exorl.ppo_preset(preset)
+    if saved is not None:
+        ppo = dict(saved["ppo"])
+    elif init is not None and opts.preset is None:
+        ppo = dict(init["config"])
+    else:
+        ppo = exorl.ppo_preset(preset)
     ppo |= parse_assignments(opts.ppo, "ppo")
     ppo["env"] = dict(ppo.get("env", {})) | parse_assignments(opts.env, "env")
     for key in ("num_threads", "batch.num_threads"):  # a speed knob: --env-threads
@@ -165,7 +187,7 @@ def plan_run(opts: TrainOptions) -> RunPlan:
         out = Path(opts.out)
         if not opts.resume and latest_checkpoint(out) is not None:
             raise ConfigError(f"{out} already holds a run; continue it with --resume or choose another --out")
-    return RunPlan(config, preset, seed, cfg, out, saved)
+    return RunPlan(config, preset, seed, cfg, out, saved, init)
 
 
 def config_changes(saved: Mapping[str, Any], ppo: Mapping[str, Any], env: Mapping[str, Any]) -> list[str]:
@@ -243,10 +265,16 @@ def run(opts: TrainOptions) -> int:
                 raise ConfigError("--resume: the action settings differ from the run's: " + "; ".join(fixed))
             for c in changes:
                 print(f"resume: changed {c}", file=sys.stderr)
+        if plan.init is not None:
+            from exorl.policy_io import check_interface, find_training_env
+
+            check_interface(opts.init_from, find_training_env(opts.init_from, plan.init), env_config)
         plan.out.mkdir(parents=True, exist_ok=True)
         meta = {"config": plan.config, "preset": plan.preset, "seed": plan.seed,
                 "command": shlex.join(["exorl", "train", *sys.argv[2:]]) if sys.argv[1:2] == ["train"] else "",
                 "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
+        if opts.init_from is not None:
+            meta["init_from"] = str(opts.init_from)
         text = ("# written by `exorl train`: the run's settings, PPO config and resolved env config\n"
                 + to_toml({"run": meta, "ppo": cfg.to_dict(), "env": env_config}))
         write_atomic(plan.out / "config.toml", lambda f: f.write(text.encode()))
@@ -263,6 +291,13 @@ def run(opts: TrainOptions) -> int:
                 return 2
             print(f"resuming {path} at {runner.global_step:,} samples, update {runner.num_updates}",
                   file=sys.stderr)
+        elif opts.init_from is not None:
+            try:
+                runner.init_weights(opts.init_from)
+            except CheckpointError as e:
+                print(f"exorl train: error: {e}", file=sys.stderr)
+                return 2
+            print(f"starting from the networks and normaliser of {opts.init_from}", file=sys.stderr)
         runner.on_update = CurveWriter(plan.out / "curve.csv", opts.curve_every, runner.num_updates,
                                        float(runner.timings.get("wall_s", 0.0)))
         print(f"training {plan.config} with preset {plan.preset} (seed {plan.seed}, {cfg.num_envs} envs, "

@@ -193,6 +193,18 @@ class OnPolicyRunner:
         self.timings.update(data["timings"])
         return Path(path)
 
+    def init_weights(self, path: str | os.PathLike) -> Path:
+        """Start from the networks (with the action std) and observation normaliser of the
+        checkpoint at ``path`` (a full ``model_*.pt`` or a shipped slim policy); optimiser, step
+        counters and timings stay fresh. ``CheckpointError`` when it does not fit this model."""
+        data = load_checkpoint(path, self.obs_dim, self.action_dim, self.device)
+        try:
+            self.model.load_state_dict(data["model"])
+            self.normalizer.load_state_dict(data["obs_normalizer"])
+        except (RuntimeError, KeyError, ValueError) as e:
+            raise CheckpointError(f"checkpoint {path} does not fit this model: {e}") from e
+        return Path(path)
+
     # ## Training
 
     def _normalize(self, obs: np.ndarray) -> torch.Tensor:
