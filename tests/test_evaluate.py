@@ -253,7 +253,7 @@ def test_leaning_the_other_way_tips_over_the_other_edge() -> None:
 
 
 def test_the_cop_leaves_s_after_a_push_and_comes_back_before_the_next() -> None:
-    # Case 2's pushes (up to 200 N on the waist, 100 N on each thigh and shank, 50 ms every 0.5 s)
+    # Case 2's pushes (up to 200 N on the waist, 100 N on each thigh and shank, 25 ms every 0.5 s)
     # under plain PD: the force is there at the first control step after the push began and gone
     # (20 ms decay) by 200 ms; the feet's CoPs leave S in the push's wake and return before the next.
     from exorl.evaluate import collect, push_recovery
