@@ -293,7 +293,7 @@ def run(opts: TrainOptions) -> int:
                   file=sys.stderr)
         elif opts.init_from is not None:
             try:
-                runner.init_weights(opts.init_from)
+                runner.init_weights(plan.init, opts.init_from)
             except CheckpointError as e:
                 print(f"exorl train: error: {e}", file=sys.stderr)
                 return 2

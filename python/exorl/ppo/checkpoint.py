@@ -54,11 +54,18 @@ def load_checkpoint(path: str | os.PathLike, obs_dim: int | None = None, action_
     missing = [k for k in REQUIRED_KEYS if not isinstance(data, dict) or k not in data]
     if missing:
         raise CheckpointError(f"checkpoint {path} lacks {', '.join(missing)}")
+    check_sizes(data, path, obs_dim, action_dim)
+    return data
+
+
+def check_sizes(data: dict[str, Any], path: str | os.PathLike, obs_dim: int | None = None,
+                action_dim: int | None = None) -> None:
+    """Raise ``CheckpointError`` when the checkpoint ``data`` (read from ``path``) was made for
+    another ``obs_dim``/``action_dim`` (each checked when given)."""
     for name, want in (("obs_dim", obs_dim), ("action_dim", action_dim)):
         if want is not None and data[name] != want:
             raise CheckpointError(
                 f"checkpoint {path} has {name} {data[name]}, the environment has {want}")
-    return data
 
 
 def latest_checkpoint(out_dir: str | os.PathLike) -> Path | None:

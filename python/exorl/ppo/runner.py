@@ -22,7 +22,8 @@ from torch.utils.tensorboard import SummaryWriter
 from tqdm import tqdm
 
 from .algorithm import PPO
-from .checkpoint import CheckpointError, checkpoint_name, latest_checkpoint, load_checkpoint, save_checkpoint
+from .checkpoint import (CheckpointError, check_sizes, checkpoint_name, latest_checkpoint, load_checkpoint,
+                         save_checkpoint)
 from .config import PPOConfig
 from .models import ActorCritic
 from .normalizer import ObsNormalizer
@@ -181,10 +182,9 @@ class OnPolicyRunner:
             path = latest_checkpoint(self.out_dir)
             if path is None:
                 raise CheckpointError(f"no checkpoint to resume from in {self.out_dir}")
-        data = load_checkpoint(path, self.obs_dim, self.action_dim, self.device)
+        data = load_checkpoint(path, map_location=self.device)
+        self.init_weights(data, path)  # checks the observation and action sizes
         try:
-            self.model.load_state_dict(data["model"])
-            self.normalizer.load_state_dict(data["obs_normalizer"])
             self.ppo.optimizer.load_state_dict(data["optimizer"])
         except (RuntimeError, KeyError, ValueError) as e:
             raise CheckpointError(f"checkpoint {path} does not fit this model: {e}") from e
@@ -193,17 +193,17 @@ class OnPolicyRunner:
         self.timings.update(data["timings"])
         return Path(path)
 
-    def init_weights(self, path: str | os.PathLike) -> Path:
-        """Start from the networks (with the action std) and observation normaliser of the
-        checkpoint at ``path`` (a full ``model_*.pt`` or a shipped slim policy); optimiser, step
-        counters and timings stay fresh. ``CheckpointError`` when it does not fit this model."""
-        data = load_checkpoint(path, self.obs_dim, self.action_dim, self.device)
+    def init_weights(self, data: dict[str, Any], path: str | os.PathLike) -> None:
+        """Take the networks (with the action std) and observation normaliser from checkpoint
+        ``data`` (read from ``path``: a full ``model_*.pt`` or a shipped slim policy); optimiser,
+        step counters and timings are left as they are. ``CheckpointError`` when it does not fit
+        this model."""
+        check_sizes(data, path, self.obs_dim, self.action_dim)
         try:
             self.model.load_state_dict(data["model"])
             self.normalizer.load_state_dict(data["obs_normalizer"])
         except (RuntimeError, KeyError, ValueError) as e:
             raise CheckpointError(f"checkpoint {path} does not fit this model: {e}") from e
-        return Path(path)
 
     # ## Training
 
