@@ -26,6 +26,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import re
 import shlex
 import sys
@@ -80,6 +81,10 @@ class TrainOptions:
         "help": "torch threads for inference and updates (default 1; with --resume, the run's)"})
     env_threads: int | None = field(default=None, metadata={
         "help": "rayon threads stepping the envs; 0 = one per core (default 0; with --resume, the run's)"})
+    env_blocks: int | None = field(default=None, metadata={
+        "help": "blocks the envs are stepped in, each stepping while the policy acts for another, "
+                "the env threads shared among them; 1 = the envs and the policy take turns; the rollouts "
+                "are the same either way (default 2; with --resume, the run's)"})
     save_every: int | None = field(default=None, metadata={
         "help": "updates between checkpoints (default 50; with --resume, the run's)"})
     curve_every: int | None = field(default=None, metadata={
@@ -99,7 +104,8 @@ class TrainOptions:
 
 #: The run options kept in the ``[run]`` table of the run's ``config.toml`` (a resume reuses them
 #: unless given again), each with its default and its least value.
-RUN_OPTIONS = {"save_every": (50, 1), "curve_every": (5, 1), "torch_threads": (1, 1), "env_threads": (0, 0)}
+RUN_OPTIONS = {"save_every": (50, 1), "curve_every": (5, 1), "torch_threads": (1, 1), "env_threads": (0, 0),
+               "env_blocks": (2, 1)}
 
 
 # ## Options and the run's config
@@ -284,6 +290,19 @@ class CurveWriter:
 # ## The command
 
 
+def env_blocks(config: str, cfg: Any, seed: int, threads: int, blocks: int, full: bool) -> list[exorl.SquatVecEnv]:
+    """The run's ``cfg.num_envs`` envs (one env when not ``full``: under Ray, where this process
+    needs only the spaces) as up to ``blocks`` blocks of near-equal size in global env order,
+    ``threads`` env threads (0 = one per core) shared among them."""
+    total = cfg.num_envs if full else 1
+    blocks = min(blocks, total)
+    threads = threads or os.cpu_count() or 1
+    sizes = [total // blocks + (k < total % blocks) for k in range(blocks)]
+    starts = [sum(sizes[:k]) for k in range(blocks)]
+    return [exorl.make_vec(config, num_envs=n, seed=seed, first_env=first, num_threads=max(1, threads // blocks), **cfg.env)
+            for n, first in zip(sizes, starts)]
+
+
 def run(opts: TrainOptions) -> int:
     """Train (or resume) as ``opts`` says; print the time split at the end. 0 on success, 130 when
     interrupted (after saving); a bad option or checkpoint raises an ``ExorlError``."""
@@ -292,9 +311,10 @@ def run(opts: TrainOptions) -> int:
     plan = plan_run(opts)
     cfg = plan.cfg
     # under Ray this process's env only gives the spaces and the resolved config
-    env = exorl.make_vec(plan.config, num_envs=cfg.num_envs if opts.ray is None else 1, seed=plan.seed,
-                         num_threads=plan.options["env_threads"], **cfg.env)
-    sampling = None
+    blocks = env_blocks(plan.config, cfg, plan.seed, plan.options["env_threads"],
+                        plan.options["env_blocks"] if opts.ray is None else 1, opts.ray is None)
+    env = blocks[0]
+    sampling, runner = None, None
     try:
         import tomllib
 
@@ -326,7 +346,7 @@ def run(opts: TrainOptions) -> int:
 
             sampling = RaySampling(opts.ray, plan.config, cfg, opts.workers, opts.worker_cpus)
             print(f"sampling on {opts.workers} Ray workers x {sampling.envs_per_worker} envs", file=sys.stderr)
-        runner = OnPolicyRunner(env, cfg, plan.out, torch_threads=plan.options["torch_threads"],
+        runner = OnPolicyRunner(blocks, cfg, plan.out, torch_threads=plan.options["torch_threads"],
                                 save_every=plan.options["save_every"], progress=opts.progress, sampling=sampling,
                                 metadata={"config": plan.config, "preset": plan.preset, "seed": plan.seed,
                                           "env_toml": env.config_toml})
@@ -346,9 +366,10 @@ def run(opts: TrainOptions) -> int:
         result = runner.learn()  # Ctrl-C and SIGTERM stop it after saving
         elapsed = time.perf_counter() - t0
     finally:
-        env.close()
-        if sampling is not None:
-            sampling.close()
+        for block in blocks:
+            block.close()
+        if runner is not None:
+            runner.sampling.close()
 
     t = result
     total = t["sample_s"] + t["update_s"]

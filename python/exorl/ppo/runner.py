@@ -74,8 +74,10 @@ class OnPolicyRunner:
 
     Args:
         env: vector env with Box observation (D,) and Box action (A,) spaces, SAME_STEP autoreset,
-            ``cfg.num_envs`` envs. Actions are clipped to the action space's bounds before stepping.
-            With ``sampling`` given, only its spaces are used (it may have any number of envs).
+            ``cfg.num_envs`` envs, or a list of such envs that are blocks of the run's envs in global
+            env order (``first_env``), pipelined by ``LocalSampling``. Actions are clipped to the
+            action space's bounds before stepping. With ``sampling`` given, only the spaces of
+            ``env`` are used (it may have any number of envs).
         cfg: PPO hyper-parameters.
         out_dir: run folder.
         device: torch device for the networks and the rollout buffer.
@@ -91,18 +93,21 @@ class OnPolicyRunner:
         metadata: saved in every checkpoint under ``"run"`` (plain values only: the run's env
             config name, its resolved env TOML, ...).
         sampling: where the rollouts come from (``cfg.num_envs`` envs in all); default
-            ``LocalSampling`` of ``env``.
+            ``LocalSampling`` of ``env`` (its blocks).
     """
 
-    def __init__(self, env: gym.vector.VectorEnv, cfg: PPOConfig, out_dir: str | os.PathLike, *,
+    def __init__(self, env: gym.vector.VectorEnv | Sequence[gym.vector.VectorEnv], cfg: PPOConfig, out_dir: str | os.PathLike, *,
                  device: str | torch.device = "cpu", torch_threads: int = 1, save_every: int = 50,
                  progress: bool | None = True, reward_terms: Sequence[str] = REWARD_TERMS,
                  on_update: Callable[["OnPolicyRunner", dict[str, float]], None] | None = None,
                  metadata: dict[str, Any] | None = None, sampling: Sampling | None = None) -> None:
-        mode = env.metadata.get("autoreset_mode")
-        if mode is not None and mode != gym.vector.AutoresetMode.SAME_STEP:
-            raise ValueError(f"the env autoresets in mode {mode}; the runner needs SAME_STEP")
-        num_envs = env.num_envs if sampling is None else sampling.num_envs
+        blocks = list(env) if isinstance(env, Sequence) else [env]
+        for block in blocks:
+            mode = block.metadata.get("autoreset_mode")
+            if mode is not None and mode != gym.vector.AutoresetMode.SAME_STEP:
+                raise ValueError(f"the env autoresets in mode {mode}; the runner needs SAME_STEP")
+        env = blocks[0]
+        num_envs = sum(b.num_envs for b in blocks) if sampling is None else sampling.num_envs
         if num_envs != cfg.num_envs:
             raise ValueError(f"the env has {num_envs} envs, the config's num_envs is {cfg.num_envs}")
         torch.set_num_threads(torch_threads)
@@ -134,7 +139,7 @@ class OnPolicyRunner:
         """Completed PPO updates."""
         self.interrupts = DeferredInterrupts()
         self.sampling = sampling if sampling is not None else LocalSampling(
-            env, cfg.seed, self.reward_terms, on_step=self.interrupts.check)
+            blocks, cfg.seed, self.reward_terms, on_step=self.interrupts.check)
         self.timings = {"sample_s": 0.0, "env_s": 0.0, "update_s": 0.0}
         """Cumulative wall time: rollouts (``sample_s``, of which ``env_s`` inside ``env.step``, the
         mean over the blocks of envs) and GAE + PPO updates (``update_s``); carried over on resume."""

@@ -25,8 +25,9 @@ from __future__ import annotations
 import copy
 import time
 from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Callable, Protocol, Sequence
+from typing import Any, Callable, Generator, Protocol, Sequence
 
 import gymnasium as gym
 import numpy as np
@@ -40,6 +41,9 @@ from .storage import RolloutStorage
 
 
 _MASK64 = (1 << 64) - 1
+
+StepResult = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]
+"""What ``VectorEnv.step`` returns: obs, rewards, terminated, truncated, infos."""
 
 
 def _splitmix64(x: np.ndarray) -> np.ndarray:
@@ -146,16 +150,31 @@ class RolloutSampler:
         self.episodes = EpisodeTracker(self.env.num_envs)
         return Moments.of(torch.as_tensor(self.obs))
 
-    @torch.no_grad()
     def sample(self, update: int, model: ActorCritic, normalizer: ObsNormalizer,
                storage: RolloutStorage) -> RolloutResult:
         """Fill ``storage`` (T, M) with rollout number ``update`` (the noise's counter), acting
         with ``model`` on observations normalised by ``normalizer`` (not updated), from the
         observations the last rollout or ``reset`` left."""
+        rollout = self.rollout(update, policy_copy(model), normalizer, storage)
+        actions = next(rollout)
+        while True:
+            t0 = time.perf_counter()
+            out = self.env.step(actions)
+            try:
+                actions = rollout.send((out, time.perf_counter() - t0))
+            except StopIteration as done:
+                return done.value
+
+    @torch.no_grad()
+    def rollout(self, update: int, policy: ActorCritic, normalizer: ObsNormalizer,
+                storage: RolloutStorage) -> Generator[np.ndarray, tuple[StepResult, float], RolloutResult]:
+        """``sample`` as a coroutine that leaves the stepping to its caller: it yields each step's
+        env actions (M, A) and is sent back ``(env.step(actions), seconds the step took)``; it
+        returns the ``RolloutResult``. ``policy`` is the float64 copy of the model
+        (``policy_copy``), read only, so that blocks of envs may share it."""
         if self.obs is None:
             raise RuntimeError("RolloutSampler.sample before reset")
         device = storage.obs.device
-        policy = copy.deepcopy(model).to(torch.float64)
 
         def normalize(x: np.ndarray) -> torch.Tensor:
             return normalizer(torch.as_tensor(x, dtype=torch.float64, device=device))
@@ -170,9 +189,8 @@ class RolloutSampler:
         for t in range(storage.num_steps):
             actions, log_probs, values = policy.act(obs, noise[t])
             env_actions = np.clip(actions.cpu().numpy(), self.action_low, self.action_high)
-            t0 = time.perf_counter()
-            next_obs, rewards, terminated, truncated, infos = self.env.step(env_actions)
-            env_s += time.perf_counter() - t0
+            (next_obs, rewards, terminated, truncated, infos), seconds = yield env_actions
+            env_s += seconds
             if self.on_step is not None:
                 self.on_step()
             done = terminated | truncated
@@ -197,6 +215,11 @@ class RolloutSampler:
         return RolloutResult(moments, policy.value(obs).float(), episodes, reward_sum, term_sums, env_s)
 
 
+def policy_copy(model: ActorCritic) -> ActorCritic:
+    """The float64 copy of ``model`` that a rollout acts with (see the module's doc)."""
+    return copy.deepcopy(model).to(torch.float64)
+
+
 class Sampling(Protocol):
     """Where a runner's rollouts come from: this process (``LocalSampling``) or a cluster's
     workers (``exorl.distributed.RaySampling``). The blocks of envs are in global env order."""
@@ -216,19 +239,70 @@ class Sampling(Protocol):
 
 
 class LocalSampling:
-    """``Sampling`` on this process: one ``RolloutSampler`` over all of ``env``'s envs, acting with
-    the learner's own networks and writing straight into its storage."""
+    """``Sampling`` on this process, writing straight into the learner's storage.
 
-    def __init__(self, env: gym.vector.VectorEnv, seed: int, reward_terms: Sequence[str] = REWARD_TERMS,
-                 on_step: Callable[[], None] | None = None) -> None:
-        self.sampler = RolloutSampler(env, seed, 0, reward_terms, on_step)
-        self.num_envs = env.num_envs
+    One env steps and acts in turn. Two or more envs (blocks of the run's envs, in global env
+    order, each ``first_env`` after the last) are pipelined: block ``k`` steps on a thread of its
+    own (the core releases the GIL while stepping) while the policy acts for the next block, so
+    the envs and the policy do not take turns. Each block is a ``RolloutSampler``: the pipeline
+    changes when things run, never what they compute, so a rollout is the same bit for bit as one
+    block's of all the envs (see the module's doc; each env's dynamics depend on neither its
+    block nor the block's thread count).
+    """
+
+    def __init__(self, envs: gym.vector.VectorEnv | Sequence[gym.vector.VectorEnv], seed: int,
+                 reward_terms: Sequence[str] = REWARD_TERMS, on_step: Callable[[], None] | None = None) -> None:
+        self.envs = list(envs) if isinstance(envs, Sequence) else [envs]
+        self.samplers, first = [], 0
+        for env in self.envs:
+            if getattr(env, "first_env", first) != first:
+                raise ValueError(f"the blocks of envs must follow each other: expected first_env {first}, "
+                                 f"got {env.first_env}")
+            self.samplers.append(RolloutSampler(env, seed, first, reward_terms, on_step))
+            first += env.num_envs
+        self.num_envs = first
+        self.pool = ThreadPoolExecutor(len(self.envs), "exorl-env") if len(self.envs) > 1 else None
 
     def reset(self, seed: int) -> list[Moments]:
         """See ``Sampling.reset``."""
-        return [self.sampler.reset(seed)]
+        return [s.reset(seed) for s in self.samplers]
 
     def sample(self, update: int, model: ActorCritic, normalizer: ObsNormalizer,
                storage: RolloutStorage) -> list[RolloutResult]:
         """See ``Sampling.sample``."""
-        return [self.sampler.sample(update, model, normalizer, storage)]
+        if self.pool is None:
+            return [self.samplers[0].sample(update, model, normalizer, storage)]
+        policy = policy_copy(model)
+        bounds = np.cumsum([0] + [s.num_envs for s in self.samplers])
+        rollouts = [s.rollout(update, policy, normalizer, storage.block(lo, hi))
+                    for s, lo, hi in zip(self.samplers, bounds[:-1], bounds[1:])]
+        pending = [self.pool.submit(_timed_step, s.env, next(r)) for s, r in zip(self.samplers, rollouts)]
+        results: list[RolloutResult | None] = [None] * len(rollouts)
+        try:
+            while any(r is None for r in results):
+                for k, (sampler, rollout) in enumerate(zip(self.samplers, rollouts)):
+                    if results[k] is not None:
+                        continue
+                    try:
+                        actions = rollout.send(pending[k].result())
+                    except StopIteration as done:
+                        results[k] = done.value
+                        continue
+                    pending[k] = self.pool.submit(_timed_step, sampler.env, actions)
+        finally:  # an interrupt: let the steps under way end before the envs are touched again
+            for p in pending:
+                p.exception()
+        storage.step = storage.num_steps
+        return results  # type: ignore[return-value]
+
+    def close(self) -> None:
+        """Stop the stepping threads (the envs are the caller's to close)."""
+        if self.pool is not None:
+            self.pool.shutdown()
+
+
+def _timed_step(env: gym.vector.VectorEnv, actions: np.ndarray) -> tuple[StepResult, float]:
+    """``env.step(actions)`` and the seconds it took."""
+    t0 = time.perf_counter()
+    out = env.step(actions)
+    return out, time.perf_counter() - t0

@@ -106,6 +106,14 @@ class RolloutStorage:
         self.final_values[t] = final_values
         self.step += 1
 
+    def block(self, lo: int, hi: int) -> "RolloutStorage":
+        """A storage of envs ``lo .. hi`` whose tensors are views of this one's: what is inserted
+        into it lands in these columns here (its own step counter starts at 0)."""
+        view = object.__new__(RolloutStorage)
+        view.__dict__.update({k: v[:, lo:hi] if isinstance(v, torch.Tensor) else v for k, v in self.__dict__.items()})
+        view.num_envs, view.step = hi - lo, 0
+        return view
+
     def clear(self) -> None:
         """Start a new rollout (the tensors are overwritten, not freed)."""
         self.step = 0
