@@ -24,6 +24,8 @@ class BenchOptions:
     seconds: float = field(default=2.0, metadata={"help": "minimum timed seconds per measurement"})
     env: list[str] = field(default_factory=list, metadata={"help": "env overrides KEY=VALUE, e.g. contact.model=rigid"})
     json: bool = field(default=False, metadata={"help": "print JSON instead of a table"})
+    mujoco: bool = field(default=False, metadata={"help": "time MuJoCo on the same model and squats next to exorl, "
+                                                          "with a physical check of each (needs pip install 'exorl[mujoco]')"})
 
 
 def measure(config: str, num_envs: int, threads: int, seconds: float, overrides: dict | None = None) -> dict:
@@ -47,11 +49,28 @@ def measure(config: str, num_envs: int, threads: int, seconds: float, overrides:
             "physics_steps_per_s": rate * 30}
 
 
+def cpu_model() -> str:
+    """The CPU's model name (from /proc/cpuinfo where there is one)."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            names = [line.split(":", 1)[1].strip() for line in f if line.startswith("model name")]
+    except OSError:
+        names = []
+    return names[0] if names else platform.processor() or platform.machine()
+
+
 def run(opts: BenchOptions) -> int:
-    """Runs every combination and prints the results."""
+    """Runs every combination and prints the results (with `mujoco`: both engines side by side)."""
     overrides = parse_assignments(opts.env, "env")
+    machine = {"cpu": cpu_model(), "cores": os.cpu_count(), "python": platform.python_version()}
+    if opts.mujoco:
+        from exorl import bench_mujoco
+
+        result = bench_mujoco.compare(opts.configs, opts.num_envs, opts.threads, opts.seconds, overrides)
+        print(json.dumps({"machine": machine, **result}, indent=2) if opts.json else
+              f"machine: {machine['cpu']}, {machine['cores']} cores\n\n{bench_mujoco.markdown(result)}")
+        return 0
     rows = [measure(c, n, t, opts.seconds, overrides) for c in opts.configs for t in opts.threads for n in opts.num_envs]
-    machine = {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(), "python": platform.python_version()}
     if opts.json:
         print(json.dumps({"machine": machine, "results": rows}, indent=2))
         return 0
