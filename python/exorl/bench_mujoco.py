@@ -393,61 +393,72 @@ def squat_steps(config: str, **overrides: Any) -> int:
     return steps
 
 
-def time_exorl(config: str, num_envs: int, threads: int, steps: int, seconds: float, **overrides: Any) -> tuple[float, int]:
-    """Seconds that exorl takes for whole squats of `steps` zero-residual env-steps from the motion's
-    start in `num_envs` envs on `threads` threads, repeated until `seconds` have passed, and the
-    number of squats."""
-    env = exorl.make_vec(config, num_envs=num_envs, seed=0, action_mode="residual", randomization="none", rsi=False,
-                         num_threads=threads, copy=False, **overrides)
-    zeros = np.zeros((num_envs, _core.ACTION_DIM), np.float32)
-    env.reset(seed=0)
-    for _ in range(10):
-        env.step(zeros)
-    elapsed, squats = 0.0, 0
-    while elapsed < seconds:
-        env.reset(seed=0)
+class ExorlBatch:
+    """`num_envs` exorl envs on `threads` threads, timed over squats of zero residual actions."""
+
+    def __init__(self, config: str, num_envs: int, threads: int, steps: int, **overrides: Any):
+        self.env = exorl.make_vec(config, num_envs=num_envs, seed=0, action_mode="residual", randomization="none",
+                                  rsi=False, num_threads=threads, copy=False, **overrides)
+        self.steps = steps
+        self.zeros = np.zeros((num_envs, _core.ACTION_DIM), np.float32)
+        self.env.reset(seed=0)
+        for _ in range(10):
+            self.env.step(self.zeros)
+
+    def squat(self) -> float:
+        """Seconds for `steps` env-steps from the motion's start."""
+        self.env.reset(seed=0)
         start = time.perf_counter()
-        for _ in range(steps):
-            env.step(zeros)
-        elapsed += time.perf_counter() - start
-        squats += 1
-    env.close()
-    return elapsed, squats
+        for _ in range(self.steps):
+            self.env.step(self.zeros)
+        return time.perf_counter() - start
+
+    def close(self) -> None:
+        """Closes the envs."""
+        self.env.close()
 
 
-def time_mujoco(sim: MujocoSquat, num_envs: int, threads: int, steps: int, squats: int) -> float:
-    """Seconds that MuJoCo takes for `squats` squats of `steps` env-steps in `num_envs` envs (one
-    `MjData` each), the envs split over `threads` threads that each step their share in turn
-    (`mj_step` releases the GIL) and meet after every env-step."""
-    datas = [sim.data() for _ in range(num_envs)]
-    shares = [datas[i::threads] for i in range(threads)]
+class MujocoBatch:
+    """`num_envs` MuJoCo worlds (one `MjData` each) split over `threads` threads that each step
+    their share in turn (`mj_step` releases the GIL) and meet after every env-step."""
 
-    def advance(share: list, k: int) -> None:
+    def __init__(self, sim: MujocoSquat, num_envs: int, threads: int, steps: int):
+        self.sim, self.steps = sim, steps
+        self.datas = [sim.data() for _ in range(num_envs)]
+        self.shares = [self.datas[i::threads] for i in range(threads)]
+        self.pool = ThreadPoolExecutor(threads) if threads > 1 else None
+        for k in range(10):
+            self._advance(self.datas, k)
+
+    def _advance(self, share: list, k: int) -> None:
         for d in share:
-            sim.step(d, k)
+            self.sim.step(d, k)
 
-    for k in range(10):
-        advance(datas, k)
-    elapsed = 0.0
-    with ThreadPoolExecutor(threads) as pool:
-        for _ in range(squats):
-            for d in datas:
-                sim.reset(d)
-            start = time.perf_counter()
-            for k in range(steps):
-                if threads == 1:
-                    advance(datas, k)
-                else:
-                    list(pool.map(advance, shares, [k] * threads))
-            elapsed += time.perf_counter() - start
-    return elapsed
+    def squat(self) -> float:
+        """Seconds for `steps` env-steps from the start state."""
+        for d in self.datas:
+            self.sim.reset(d)
+        start = time.perf_counter()
+        for k in range(self.steps):
+            if self.pool is None:
+                self._advance(self.datas, k)
+            else:
+                list(self.pool.map(self._advance, self.shares, [k] * len(self.shares)))
+        return time.perf_counter() - start
+
+    def close(self) -> None:
+        """Stops the threads."""
+        if self.pool is not None:
+            self.pool.shutdown()
 
 
 def compare(configs: list[str], num_envs: list[int], threads: list[int], seconds: float,
             overrides: dict[str, Any] | None = None) -> dict[str, list[dict[str, Any]]]:
     """exorl and MuJoCo on the same squats: for every preset, thread count (0 = one per core) and
-    batch size, the env-steps/s of each over the same env-steps, and each engine's physical check
-    of one PD-tracked squat (:func:`check_mujoco`, :func:`check_exorl`)."""
+    batch size, the env-steps/s of each over the same whole squats, the engines taking turns squat
+    by squat (so that both see the same load on a shared machine) until each has run `seconds`;
+    and each engine's physical check of one PD-tracked squat (:func:`check_exorl`,
+    :func:`check_mujoco`)."""
     require_mujoco()
     overrides = overrides or {}
     rows, checks = [], []
@@ -460,10 +471,15 @@ def compare(configs: list[str], num_envs: list[int], threads: list[int], seconds
         for t in threads:
             t = t or os.cpu_count() or 1
             for n in num_envs:
-                elapsed, squats = time_exorl(config, n, t, steps, seconds, **overrides)
-                timings = {"exorl": elapsed, "mujoco": time_mujoco(sim, n, t, steps, squats)}
-                for engine, seconds_taken in timings.items():
-                    rate = squats * steps * n / seconds_taken
+                batches = {"exorl": ExorlBatch(config, n, t, steps, **overrides), "mujoco": MujocoBatch(sim, n, t, steps)}
+                elapsed, squats = dict.fromkeys(batches, 0.0), 0
+                while min(elapsed.values()) < seconds:
+                    for engine, batch in batches.items():
+                        elapsed[engine] += batch.squat()
+                    squats += 1
+                for engine, batch in batches.items():
+                    batch.close()
+                    rate = squats * steps * n / elapsed[engine]
                     rows.append({"engine": engine, "config": config, "threads": t, "num_envs": n, "env_steps": squats * steps * n,
                                  "env_steps_per_s": rate, "physics_steps_per_s": rate * sim.substeps})
     return {"results": rows, "checks": checks}
