@@ -249,6 +249,9 @@ pub struct HumanConfig {
     pub joint_damping: f64,
     /// Whether randomization also scales the human's masses.
     pub randomize_mass: bool,
+    /// Fixed factor on every human link's mass (times the randomization's draw with
+    /// `randomize_mass`): a lighter or heavier user than the model's 61 kg.
+    pub mass_scale: f64,
 }
 
 /// Reference motion.
@@ -406,7 +409,8 @@ impl EnvConfig {
         for (key, v) in [("sim.physics_hz", s.physics_hz), ("sim.control_hz", s.control_hz), ("pd.torque_scale", self.pd.torque_scale),
             ("stable_region.lateral", self.stable_region.lateral), ("stable_region.forward", self.stable_region.forward),
             ("perturbation.resample_s", self.perturbation.resample_s), ("episode.max_height_error", self.episode.max_height_error),
-            ("episode.max_tilt_deg", self.episode.max_tilt_deg), ("episode.foot_lift", self.episode.foot_lift), ("episode.foot_slide", self.episode.foot_slide)]
+            ("episode.max_tilt_deg", self.episode.max_tilt_deg), ("episode.foot_lift", self.episode.foot_lift), ("episode.foot_slide", self.episode.foot_slide),
+            ("human.mass_scale", self.human.mass_scale)]
         {
             need(v > 0.0, key, "> 0", v)?;
         }

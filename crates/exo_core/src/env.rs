@@ -10,6 +10,7 @@
 
 use crate::config::{ActionMode, ContactModel, EnvConfig, MAX_LATENCY_STEPS};
 use crate::control::{interpolate, LowPass, PdGains};
+use crate::cop::Cop;
 use crate::error::Result;
 use crate::model::{JointKind, Model};
 use crate::motion::RefTable;
@@ -317,7 +318,7 @@ fn world_params(cfg: &EnvConfig, s: &Sample, human: &Option<Arc<HumanModel>>) ->
         human: human.as_ref().map(|m| HumanParams {
             model: m.clone(),
             cfg: cfg.human.clone(),
-            mass_scale: if cfg.human.randomize_mass { s.human_mass } else { 1.0 },
+            mass_scale: cfg.human.mass_scale * if cfg.human.randomize_mass { s.human_mass } else { 1.0 },
             fixed_pelvis: false,
             detached: false,
         }),
@@ -453,7 +454,11 @@ impl ExoEnv {
 
     /// Each foot's CoP offset (lateral, forward) from the foot centre, m.
     fn cops(&self) -> [[f64; 2]; NUM_FEET] {
-        let cops = self.world.cops();
+        self.cop_offsets(&self.world.cops())
+    }
+
+    /// The offsets (lateral, forward) of CoPs `cops` from the foot centres, m.
+    fn cop_offsets(&self, cops: &[Cop; NUM_FEET]) -> [[f64; 2]; NUM_FEET] {
         std::array::from_fn(|f| {
             let c = self.model.foot_centre(f);
             [cops[f].point[1] - c[1], cops[f].point[0] - c[0]]
@@ -589,8 +594,9 @@ impl ExoEnv {
         let w = &self.world;
         let r = self.table.at(self.phase0 + self.step);
         let pelvis = w.link_pose(0);
-        let cops = w.cops();
-        let offsets = self.cops();
+        let sensor_forces = w.sensor_forces();
+        let cops = w.cops_of(&sensor_forces);
+        let offsets = self.cop_offsets(&cops);
         let q = w.joint_positions();
         let v = w.joint_velocities();
         let tau = self.info.torque;
@@ -621,7 +627,7 @@ impl ExoEnv {
             let p = w.link_pose(self.model.feet[f]) * Point3::from(cops[f].point);
             info.cop_world[f] = [p.x, p.y, p.z];
         }
-        info.sensor_forces = w.sensor_forces();
+        info.sensor_forces = sensor_forces;
         info.foot_pos = soles.map(|p| [p.x, p.y, p.z]);
         info.com = [com.x, com.y, com.z];
         info.pelvis_pos = [pelvis.translation.x, pelvis.translation.y, pelvis.translation.z];

@@ -605,7 +605,11 @@ impl ExoWorld {
     /// Per-foot CoP from the sensor forces, foot frame (the sole plane of the sensors).
     /// An unloaded foot reports its geometric centre with `loaded = false`.
     pub fn cops(&self) -> [Cop; NUM_FEET] {
-        let forces = self.sensor_forces();
+        self.cops_of(&self.sensor_forces())
+    }
+
+    /// Each foot's CoP from sensor forces `forces` as [`Self::sensor_forces`] gives them.
+    pub fn cops_of(&self, forces: &[[[f64; 3]; SENSORS_PER_FOOT]; NUM_FEET]) -> [Cop; NUM_FEET] {
         std::array::from_fn(|f| {
             let points: [[f64; 3]; SENSORS_PER_FOOT] = self.model.sensors[f].map(|s| s.sole_point());
             let centre = self.model.foot_centre(f);
