@@ -55,6 +55,14 @@ pub enum ExoError {
     /// The environment was used after being closed, or otherwise out of order.
     #[error("{0}")]
     State(String),
+    /// A file (a recording) could not be written.
+    #[error("cannot write {path}: {reason}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's or the writer's reason.
+        reason: String,
+    },
 }
 
 /// Result alias for `exo_core`.

@@ -28,6 +28,9 @@ pub mod reward;
 pub mod env;
 pub mod batch;
 
+// The recording: an episode as an MCAP file for Foxglove.
+pub mod record;
+
 pub mod error;
 
 pub use error::{ExoError, Result};
