@@ -48,10 +48,31 @@ def raises_exorl(fn, *args, match=None, kind=exorl.ExorlError, **kwargs):
 
 
 def test_every_exorl_exception_derives_from_exorl_error():
-    for cls in (exorl.ConfigError, exorl.UrdfError, exorl.SimulationError, exorl.ShapeError, CheckpointError,
-                EvaluationError):
+    for cls in (exorl.ConfigError, exorl.UrdfError, exorl.SimulationError, exorl.ShapeError, exorl.WriteError,
+                CheckpointError, EvaluationError):
         assert issubclass(cls, exorl.ExorlError), cls
     assert issubclass(exorl.ShapeError, ValueError) and exorl.ShapeError.__module__ == "exorl._core"
+    assert issubclass(exorl.WriteError, OSError) and exorl.WriteError.__module__ == "exorl._core"
+
+
+def test_the_mcap_writer_refuses_a_bad_path_or_episode_and_leaves_no_file(tmp_path):
+    """``_core.write_mcap`` into a missing folder is a ``WriteError`` naming the file; a missing,
+    mis-shaped, short or non-numeric episode array is a ``ShapeError`` naming it."""
+    steps, links = 3, len(exorl.model_info("case1")["link_names"])
+    episode = {f["name"]: np.zeros((steps, *f["shape"]), np.float32) for f in _core.info_table("case1")}
+    episode |= {"action": np.zeros((steps, 8), np.float32), "reward": np.zeros(steps, np.float32),
+                "link_poses": np.zeros((steps, links, 7))}
+    _core.write_mcap(tmp_path / "ok.mcap", "case1", "{}", episode, {})
+    raises_exorl(_core.write_mcap, tmp_path / "no" / "such.mcap", "case1", "{}", episode, {},
+                 kind=exorl.WriteError, match="such.mcap")
+    missing = {k: v for k, v in episode.items() if k != "com"}
+    bad = [("cop", np.zeros((steps, 2, 3))), ("link_poses", np.zeros((steps - 1, links, 7))),
+           ("torque", np.full((steps, 8), "a")), ("reward", None)]
+    for name, value in bad:
+        raises_exorl(_core.write_mcap, tmp_path / "bad.mcap", "case1", "{}", episode | {name: value}, {},
+                     kind=exorl.ShapeError, match=name)
+    raises_exorl(_core.write_mcap, tmp_path / "bad.mcap", "case1", "{}", missing, {}, kind=exorl.ShapeError, match="com")
+    assert [p.name for p in tmp_path.iterdir()] == ["ok.mcap"]
 
 
 @pytest.mark.parametrize("key,value", BAD_OVERRIDES, ids=[f"{k}={v!r}"[:40] for k, v in BAD_OVERRIDES])

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import exorl
-from exorl import cli, mcap_log, plots
+from exorl import _core, cli, plots
 from exorl.ppo import OnPolicyRunner, PPOConfig, save_checkpoint
 from exorl.ppo.models import ActorCritic
 from exorl.ppo.normalizer import ObsNormalizer
@@ -84,7 +84,7 @@ def test_summary_has_every_key_with_finite_values(evaluated: Path) -> None:
     for part in ("first_cycle", "overall"):
         assert set(s["peak_abs_torque"][part]["max"]) == set(joints)
     assert set(s["rms_tracking_error"]) == set(joints)
-    assert set(s["peak_perturbation_force"]) == set(s["peak_strap_force"]) == set(mcap_log.FORCE_BODIES)
+    assert set(s["peak_perturbation_force"]) == set(s["peak_strap_force"]) == set(_core.FORCE_BODIES)
     # The interface of the training env (from the run folder) is applied: residual, ±0.02 rad.
     assert s["overrides"]["action.mode"] == "residual"
     assert s["overrides"]["action.residual_range"] == pytest.approx([0.02, 0.02, 0.02, 0.002])
@@ -111,14 +111,14 @@ def test_mcap_reads_back_with_topics_schemas_and_counts(evaluated: Path) -> None
         reader = make_reader(f)
         summary = reader.get_summary()
         channels = {c.topic: c for c in summary.channels.values()}
-        assert set(channels) == set(mcap_log.TOPICS)
+        assert set(channels) == set(_core.MCAP_TOPICS)
         counts = summary.statistics.channel_message_counts
         for topic, ch in channels.items():
             schema = summary.schemas[ch.schema_id]
-            assert schema.name == mcap_log.TOPICS[topic] and schema.encoding == "jsonschema"
+            assert schema.name == _core.MCAP_TOPICS[topic] and schema.encoding == "jsonschema"
             assert json.loads(schema.data)["title"] == schema.name
             assert ch.message_encoding == "json"
-            assert counts[ch.id] == (1 if topic in mcap_log.ONCE else steps), topic
+            assert counts[ch.id] == (1 if topic in _core.MCAP_ONCE else steps), topic
         first = {}
         for _, ch, msg in reader.iter_messages():
             first.setdefault(ch.topic, json.loads(msg.data))

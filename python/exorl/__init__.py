@@ -4,7 +4,7 @@ The physics runs in Rust (`exorl._core`, Rapier); this package offers it as gymn
 environments and supplies PPO, the CLIs, evaluation and export.
 """
 
-from exorl._core import ConfigError, ExorlError, ShapeError, SimulationError, UrdfError
+from exorl._core import ConfigError, ExorlError, ShapeError, SimulationError, UrdfError, WriteError
 from exorl.config import REWARD_TERMS, model_info, ppo_preset, presets, resolve_config
 from exorl.envs import SquatEnv, SquatVecEnv, make_vec
 
@@ -17,6 +17,7 @@ __all__ = [
     "SquatEnv",
     "SquatVecEnv",
     "UrdfError",
+    "WriteError",
     "make_vec",
     "model_info",
     "ppo_preset",

@@ -1,6 +1,6 @@
 """`exorl evaluate`: deterministic rollouts of a controller in the batched env (``exorl.rollout``),
 the paper's statistics (``summary.json``, ``exorl.statistics``), its figures (PNG, ``exorl.plots``)
-and a Foxglove-ready MCAP log of environment 0 (``exorl.mcap_log``).
+and a Foxglove-ready MCAP log of environment 0 (written by the core: ``exorl._core.write_mcap``).
 
 Controllers: ``policy`` (the checkpoint's mean action, clipped to the action bounds) and
 ``pd-reference`` (no learning: residual action 0, i.e. the PD targets are the reference pose).
@@ -21,7 +21,8 @@ from typing import Any
 import numpy as np
 
 import exorl
-from exorl.config import parse_assignments, protocol
+from exorl import _core
+from exorl.config import overrides_json, parse_assignments, protocol
 from exorl.policy_io import RUN_CONFIG, EvaluationError, check_interface, load_for_env, training_overrides
 from exorl.rollout import collect
 from exorl.statistics import motor_limits, push_recovery, summarize
@@ -162,11 +163,11 @@ def run(opts: EvaluateOptions) -> int:
         from exorl import plots
         files += plots.write_all(rollout, summary, list(info["joint_names"]), out)
     if opts.mcap:
-        from exorl import mcap_log
-        files.append(mcap_log.write_rollout(out / "rollout.mcap", rollout.env0, info,
-                                            region, meta={k: summary[k] for k in (
-                                                "config", "controller", "checkpoint", "seed", "randomization",
-                                                "perturbation_scale", "cycles")} | {"overrides": overrides}))
+        meta = {k: summary[k] for k in ("config", "controller", "checkpoint", "seed", "randomization",
+                                        "perturbation_scale", "cycles")} | {"overrides": overrides}
+        _core.write_mcap(out / "rollout.mcap", config, overrides_json(overrides), rollout.env0,
+                         {k: json.dumps(v) for k, v in meta.items()})
+        files.append(out / "rollout.mcap")
     cop = summary["cop_in_region_fraction"]
     print(f"{config} {opts.controller}: {opts.envs} episodes of {opts.cycles} cycles in {wall:.1f} s; "
           f"fall rate {summary['fall_rate']:.3f}; CoP in S left {cop['left']:.3f} right {cop['right']:.3f} "

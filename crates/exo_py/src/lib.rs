@@ -1,7 +1,8 @@
 //! `exorl._core`: the batched exoskeleton environment and model queries for Python.
 //!
 //! Thin by design: arrays cross as numpy buffers allocated once and written in place, the GIL
-//! is released while the batch steps, and every core error becomes an `exorl` exception.
+//! is released while the batch steps or a recording is written, and every core error becomes an
+//! `exorl` exception.
 
 mod errors;
 
@@ -10,14 +11,15 @@ use exo_core::batch::{load_model, BatchEnv};
 use exo_core::config::{EnvConfig, PRESETS_TOML};
 use exo_core::env::{info_fields, observation_mirror, Cadence, FallReason, InfoField, OBS_DIM, OBS_LAYOUT};
 use exo_core::human::HumanModel;
-use exo_core::kinematics::origin_iso;
-use exo_core::model::{Link, Sensor, Shape};
-use exo_core::names::{FEET, FOOT_SIDES, FORCE_BODIES, HUMAN_LINKS, JOINTS, MIRRORED_JOINT, NUM_JOINTS, REWARD_TERMS, SENSORS, SENSORS_PER_FOOT};
+use exo_core::names::{FEET, FOOT_SIDES, FORCE_BODIES, HUMAN_LINKS, JOINTS, MIRRORED_JOINT, NUM_JOINTS, REWARD_TERMS};
+use exo_core::record::{self, Recorder, Step};
 use numpy::ndarray::IxDyn;
 use numpy::prelude::*;
-use numpy::{PyArray1, PyArray2, PyArrayDyn};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayDyn, PyArrayLikeDyn};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
 
 /// A batch of squat environments with preallocated output arrays.
 #[pyclass(module = "exorl._core", name = "BatchEnv")]
@@ -214,8 +216,8 @@ impl PyBatchEnv {
     }
 }
 
-/// Model facts of a preset: total mass, DoF, joint names, link names and masses, geometry (both
-/// URDFs as text), and the human links in the order of the `human_link_pos`/`human_link_quat` info.
+/// Model facts of a preset: total mass, DoF, joint names and limits, link names and masses, both
+/// URDFs as text, and the human links in the order of the `human_link_pos`/`human_link_quat` info.
 #[pyfunction]
 #[pyo3(signature = (preset, overrides = "{}"))]
 fn model_info<'py>(py: Python<'py>, preset: &str, overrides: &str) -> PyResult<Bound<'py, PyDict>> {
@@ -240,44 +242,93 @@ fn model_info<'py>(py: Python<'py>, preset: &str, overrides: &str) -> PyResult<B
     d.set_item("urdf", exo_core::model::EXO_URDF)?;
     d.set_item("human_urdf", exo_core::human::HUMAN_URDF)?;
     d.set_item("human_link_names", HUMAN_LINKS.to_vec())?;
-    let feet: Vec<(usize, &[Sensor; SENSORS_PER_FOOT])> = m.feet.iter().copied().zip(m.sensors.iter()).collect();
-    d.set_item("geometry", geometry(py, &m.links, &feet)?)?;
-    let drawn_human = match human {
-        Some(h) => h,
-        None => HumanModel::load(&cfg.human).map_err(to_pyerr)?,
-    };
-    d.set_item("human_geometry", geometry(py, &drawn_human.links, &[])?)?;
     Ok(d)
 }
 
-/// Each link's drawing geometry by name, link frame: `visuals` as (kind, full size, xyz,
-/// quaternion x y z w) with kind box, cylinder (along z) or sphere; `sensors`, the sole point of
-/// each of a foot's sensors by name (`feet`: link index and sensors); `com`, m.
-fn geometry<'py>(py: Python<'py>, links: &[Link], feet: &[(usize, &[Sensor; SENSORS_PER_FOOT])]) -> PyResult<Bound<'py, PyDict>> {
-    let out = PyDict::new(py);
-    for (i, link) in links.iter().enumerate() {
-        let visuals: Vec<(&str, Vec<f64>, Vec<f64>, Vec<f64>)> = link.visuals.iter().map(|v| {
-            let (kind, size) = match v.shape {
-                Shape::Cuboid { half } => ("box", half.iter().map(|h| 2.0 * h).collect()),
-                Shape::Cylinder { radius, half_length } => ("cylinder", vec![2.0 * radius, 2.0 * radius, 2.0 * half_length]),
-                Shape::Ball { radius } => ("sphere", vec![2.0 * radius; 3]),
-            };
-            let q = origin_iso(&v.origin).rotation;
-            (kind, size, v.origin.xyz.to_vec(), vec![q.i, q.j, q.k, q.w])
-        }).collect();
-        let sensors = PyDict::new(py);
-        for (_, foot) in feet.iter().filter(|(f, _)| *f == i) {
-            for (name, s) in SENSORS.iter().zip(foot.iter()) {
-                sensors.set_item(name.trim_start_matches("sensor_"), s.sole_point().to_vec())?;
-            }
-        }
-        let entry = PyDict::new(py);
-        entry.set_item("visuals", visuals)?;
-        entry.set_item("sensors", sensors)?;
-        entry.set_item("com", link.com.to_vec())?;
-        out.set_item(&link.name, entry)?;
+/// One recorded field of an episode: its values, `width` per step, in index order.
+struct Column {
+    values: Vec<f64>,
+    width: usize,
+}
+
+impl Column {
+    /// The values of step `k`.
+    fn row(&self, k: usize) -> &[f64] {
+        &self.values[k * self.width..(k + 1) * self.width]
     }
-    Ok(out)
+}
+
+/// `episode[name]` (any real or bool dtype) as f64, after checking that its shape is
+/// (`steps`, *the field's shape in a step of a model of `links` links*).
+fn column(episode: &Bound<'_, PyDict>, name: &str, steps: Option<usize>, links: usize) -> PyResult<Column> {
+    let shape = record::step_shape(name, links).ok_or_else(|| shape_error(format!("episode: `{name}` is no recorded field")))?;
+    let value = episode.get_item(name)?.ok_or_else(|| shape_error(format!("episode: no `{name}` array")))?;
+    let a = value
+        .extract::<PyArrayLikeDyn<'_, f64, AllowTypeChange>>()
+        .map_err(|e| shape_error(format!("episode `{name}`: expected an array of real numbers ({e})")))?;
+    let got = a.shape();
+    if got.len() != 1 + shape.len() || got[1..] != shape[..] || steps.is_some_and(|s| got[0] != s) {
+        let rows = steps.map_or("steps".to_string(), |s| s.to_string());
+        let want: Vec<String> = std::iter::once(rows).chain(shape.iter().map(|d| d.to_string())).collect();
+        let got: Vec<String> = got.iter().map(|d| d.to_string()).collect();
+        return Err(shape_error(format!("episode `{name}`: expected shape {}, got {}", tuple(&want), tuple(&got))));
+    }
+    Ok(Column { values: a.as_array().iter().copied().collect(), width: shape.iter().product() })
+}
+
+/// `dims` as Python writes a shape tuple.
+fn tuple(dims: &[String]) -> String {
+    if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) }
+}
+
+/// Writes one environment's episode to the MCAP file `path` for Foxglove (atomically; the
+/// messages with the GIL released): `episode` maps the fields of a recorded step (`time`,
+/// `reward`, `action`, `link_poses` and the info fields the recording shows) to arrays
+/// (steps, ...), as `Rollout.env0` holds them; `preset` with `overrides` gives the models;
+/// `metadata` (name -> text) becomes the file's `exorl.evaluation` record.
+#[pyfunction]
+fn write_mcap(py: Python<'_>, path: PathBuf, preset: &str, overrides: &str, episode: &Bound<'_, PyDict>, metadata: BTreeMap<String, String>) -> PyResult<()> {
+    let cfg = EnvConfig::resolve(preset, overrides).map_err(to_pyerr)?;
+    let mut rec = Recorder::create(&path, &cfg, &metadata).map_err(to_pyerr)?;
+    let links = rec.links();
+    let time = column(episode, "time", None, links)?;
+    let steps = time.values.len();
+    let f = |name| column(episode, name, Some(steps), links);
+    let (reward, action, joint_pos, joint_vel, ref_pos, target, torque) =
+        (f("reward")?, f("action")?, f("joint_pos")?, f("joint_vel")?, f("ref_pos")?, f("target")?, f("torque")?);
+    let (sensor_forces, cop, cop_world, cop_loaded, cop_in_region, com) =
+        (f("sensor_forces")?, f("cop")?, f("cop_world")?, f("cop_loaded")?, f("cop_in_region")?, f("com")?);
+    let (reward_terms, perturbation_forces, strap_forces, human_link_pos, human_link_quat, link_poses) =
+        (f("reward_terms")?, f("perturbation_forces")?, f("strap_forces")?, f("human_link_pos")?, f("human_link_quat")?, f("link_poses")?);
+    py.detach(move || {
+        for k in 0..steps {
+            rec.write_step(&Step {
+                time: time.values[k],
+                reward: reward.values[k],
+                action: action.row(k),
+                joint_pos: joint_pos.row(k),
+                joint_vel: joint_vel.row(k),
+                ref_pos: ref_pos.row(k),
+                target: target.row(k),
+                torque: torque.row(k),
+                sensor_forces: sensor_forces.row(k),
+                cop: cop.row(k),
+                cop_world: cop_world.row(k),
+                cop_loaded: cop_loaded.row(k),
+                cop_in_region: cop_in_region.row(k),
+                com: com.row(k),
+                reward_terms: reward_terms.row(k),
+                perturbation_forces: perturbation_forces.row(k),
+                strap_forces: strap_forces.row(k),
+                human_link_pos: human_link_pos.row(k),
+                human_link_quat: human_link_quat.row(k),
+                link_poses: link_poses.row(k),
+            })?;
+        }
+        rec.finish()
+    })
+    .map_err(to_pyerr)?;
+    Ok(())
 }
 
 /// The info fields of `preset`'s env: name, shape (per env), unit, frame, cadence ("step" or
@@ -332,6 +383,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(presets_toml, m)?)?;
     m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
     m.add_function(wrap_pyfunction!(info_table, m)?)?;
+    m.add_function(wrap_pyfunction!(write_mcap, m)?)?;
     errors::register(m)?;
     m.add("OBS_DIM", OBS_DIM)?;
     m.add("FALL_REASONS", FallReason::NAMES.to_vec())?;
@@ -347,5 +399,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("FOOT_SIDES", FOOT_SIDES.to_vec())?;
     m.add("FOOT_LINKS", FEET.to_vec())?;
     m.add("HUMAN_LINKS", HUMAN_LINKS.to_vec())?;
+    let topics = PyDict::new(m.py());
+    for (topic, schema) in record::TOPICS {
+        topics.set_item(topic, schema)?;
+    }
+    m.add("MCAP_TOPICS", topics)?;
+    m.add("MCAP_ONCE", record::ONCE.to_vec())?;
     Ok(())
 }
