@@ -134,6 +134,37 @@ def test_mcap_reads_back_with_topics_schemas_and_counts(evaluated: Path) -> None
     assert json.loads(meta["exorl.evaluation"]["controller"]) == "policy"
 
 
+def test_the_foxglove_layout_shows_the_recording(evaluated: Path) -> None:
+    """docs/foxglove/exorl-layout.json: every panel of its mosaic configured, the 3D panel on the
+    recorded scene topics, and the plots of fields the recording holds with S's bounds (the presets'
+    ``stable_region``) as reference lines."""
+    from mcap.reader import make_reader
+
+    layout = json.loads((Path(__file__).parents[1] / "docs" / "foxglove" / "exorl-layout.json").read_text())
+    panels = layout["configById"]
+
+    def leaves(node):
+        return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
+
+    assert sorted(leaves(layout["layout"])) == sorted(panels)
+    (view,) = [c for p, c in panels.items() if p.startswith("3D!")]
+    assert set(view["topics"]) <= set(_core.MCAP_TOPICS) and view["followTf"] == "world"
+    with open(evaluated / "rollout.mcap", "rb") as f:
+        cop = json.loads(next(m for _, _, m in make_reader(f).iter_messages(topics=["/cop"])).data)
+    region = exorl.resolve_config("case1")["stable_region"]
+    plots = {p: c for p, c in panels.items() if p.startswith("Plot!")}
+    assert plots
+    for config in plots.values():
+        fields = [s["value"] for s in config["paths"] if s["value"].startswith("/")]
+        lines = sorted(float(s["value"]) for s in config["paths"] if not s["value"].startswith("/"))
+        axes = {f.rsplit(".", 1)[1] for f in fields}
+        assert len(axes) == 1 and {f.split(".")[1] for f in fields} == set(exorl.config.FEET), fields
+        for f in fields:
+            assert f.split(".")[0] == "/cop" and isinstance(cop[f.split(".")[1]][f.split(".")[2]], float), f
+        half = region[axes.pop()] / 2
+        assert lines == pytest.approx([-half, half]), config
+
+
 def test_mcap_shows_the_human_beside_the_exoskeleton(tmp_path: Path) -> None:
     """A tiny Case 3 PD-reference evaluation: every ``/tf`` message carries each human link with a
     finite position and a unit quaternion, the human pelvis within the slide's travel (0.15 m) of the
