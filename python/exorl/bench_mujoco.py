@@ -244,12 +244,11 @@ class MujocoSquat:
         mj, m = self.mujoco, self.model
         human = ET.fromstring(exorl.model_info(config, **overrides)["human_urdf"]).findall("joint") if cfg["human"]["enabled"] else []
         self.ball_axes = {j.get("name"): np.array(j.find("axis").get("xyz").split(), float) for j in human if j.get("type") == "spherical"}
-        self.start = mj.MjData(m)
-        self._pose(self.start, targets["pelvis_pos"], targets["pelvis_quat"], targets["joint_pos"])
-        mj.mj_forward(m, self.start)
+        start = mj.MjData(m)
+        self._pose(start, targets["pelvis_pos"], targets["pelvis_quat"], targets["joint_pos"])
         self.state = mj.mjtState.mjSTATE_INTEGRATION
         self.start_state = np.empty(mj.mj_stateSize(m, self.state))
-        mj.mj_getState(m, self.start, self.start_state, self.state)
+        mj.mj_getState(m, start, self.start_state, self.state)
         self.weight = float(m.body_mass.sum() * -m.opt.gravity[2])
         self.sensor_geoms = {i for i in range(m.ngeom) if "/sensor_" in (m.geom(i).name or "")}
         self.ground = m.geom("ground").id
