@@ -8,19 +8,10 @@
 //! down), femurs and tibias a magnitude in (0, scale·limb_max) N in a uniformly random direction.
 //! The applied force follows the target through a first-order lag of time constant `smoothing_s`.
 //!
-//! Two schedules are preset. `case2` gives sharp pushes at the paper's full magnitudes: 25 ms
-//! every 0.5 s, rising and falling in 20 ms. Held for long, 100 N sideways on a shank would exceed
-//! what friction holds under that foot (~100 N of normal force at mu = 1), so the foot would slide
-//! whatever the controller did. The paper gives no duration; 25 ms fits its one statement that
-//! fixes one: its Case 1 policy, trained without perturbations, "could perform well with random
-//! perturbation forces up to 100 N". Ours has no falls with pushes of up to 100 N lasting 25 or
-//! 30 ms, and falls in 10.5 % of the test episodes at 50 ms, where at 1.75x the sideways tips that
-//! no joint of this exoskeleton can stop (it has no hip ab/adduction) ended 12.5-29 % of the episodes
-//! for every controller tried (README, "The push length"). `case2_smooth` is the authors' schedule (their later public code):
-//! targets every 0.3 s, always on, smoothed by a moving average that closes 0.1 of the gap per
-//! 0.3 s (`smoothing_s` = 0.3 / ln(1/0.9) = 2.85 s). The average of random directions is short, so
-//! a limb's force is ~13 N RMS for targets of up to 100 N, while the hip's settles near 98 N,
-//! pressing down: a slowly wandering load of ~10 kg on the waist.
+//! Two schedules are preset: `case2`, sharp pushes at the paper's full magnitudes (25 ms every
+//! 0.5 s, rising and falling in 20 ms), and `case2_smooth`, the authors' schedule (targets every
+//! 0.3 s, always on, through a moving average). Why pushes, why 25 ms and what the smooth schedule
+//! amounts to: docs/physics.md ("The model in brief") and docs/research/2026-12-16-case2-push-length.md.
 
 use crate::names::NUM_FORCE_BODIES;
 use crate::config::PerturbationConfig;
