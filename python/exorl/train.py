@@ -368,8 +368,10 @@ def run(opts: TrainOptions) -> int:
     finally:
         for block in blocks:
             block.close()
-        if runner is not None:
-            runner.sampling.close()
+        # the runner's sampling (it made the local one), else a Ray sampling the runner never took
+        owned = runner.sampling if runner is not None else sampling
+        if owned is not None:
+            owned.close()
 
     t = result
     total = t["sample_s"] + t["update_s"]

@@ -158,10 +158,8 @@ class RolloutSampler:
         rollout = self.rollout(update, policy_copy(model), normalizer, storage)
         actions = next(rollout)
         while True:
-            t0 = time.perf_counter()
-            out = self.env.step(actions)
             try:
-                actions = rollout.send((out, time.perf_counter() - t0))
+                actions = rollout.send(_timed_step(self.env, actions))
             except StopIteration as done:
                 return done.value
 
