@@ -11,8 +11,13 @@ Studies:
 - ``pads``: PD tracking's headline figures (Case 1; Case 2 at 1.0x and 1.75x; Case 3) with the
   elastic pads' stiffnesses at 0.5x, 1x and 2x their presets (dampings scaled by the square root,
   keeping each pad's damping ratio).
+- ``success``: the shipped policies against PD tracking on every condition of their success test
+  (docs/reproduction.md): Case 1; Case 2 at 1.0x, 1.75x and 2.0x pushes of 25 ms, of 50 ms and of
+  the authors' smoothed schedule (``case2_smooth``); Case 3 with the human's masses at 1.0x, 0.8x
+  and 1.2x. ``--cases`` keeps some of them.
 
-usage: python scripts/physics_table.py {motor,pads} OUT [--contact rigid|compliant] [--envs N] [--reuse]
+usage: python scripts/physics_table.py {motor,pads,success} OUT [--contact rigid|compliant] [--cases case1 ...]
+                                        [--envs N] [--reuse]
 """
 
 from __future__ import annotations
@@ -61,6 +66,23 @@ def pad_rows() -> list[tuple[str, dict]]:
     return rows
 
 
+def success_rows() -> list[tuple[str, dict]]:
+    """(row name, evaluate options) of the success study, PD tracking first in each pair."""
+    conditions = [("case1", "case1", {})]
+    for schedule, config, env in (("25 ms", "case2", []), ("50 ms", "case2", ["perturbation.pulse_s=0.05"]),
+                                  ("smooth", "case2_smooth", [])):
+        for scale in (1.0, 1.75, 2.0):
+            conditions.append((f"case2 {schedule} {scale}x", config, dict(perturbation_scale=scale, env=env)))
+    for mass in (1.0, 0.8, 1.2):
+        conditions.append((f"case3 human {mass}x", "case3", dict(env=[f"human.mass_scale={mass}"])))
+    rows = []
+    for name, config, kw in conditions:
+        case = name.split()[0]
+        rows.append((f"{name} pd-reference", dict(controller="pd-reference", config=config, **kw)))
+        rows.append((f"{name} policy", dict(checkpoint=f"policies/{case}/policy.pt", config=config, **kw)))
+    return rows
+
+
 def motor_cells(s: dict) -> str:
     m = s["motor_limit"]
     over = round(m["steps_over_fraction"] * sum(s["episode_length_steps"]))
@@ -75,10 +97,25 @@ def pad_cells(s: dict) -> str:
             f"{max(peaks.values()):.0f} | {s['foot_squeeze']['median_abs_N']:.1f}")
 
 
+def success_cells(s: dict) -> str:
+    cop = s["cop_in_region_fraction"]
+    first = s["peak_abs_torque"]["first_cycle"]["median_env"]
+    largest = max(s["peak_abs_torque"]["overall"]["max"].values())
+    rms = s["rms_tracking_error"]
+    return (f"{s['fall_rate']:.3f} | {cop['left']:.3f} / {cop['right']:.3f} | {largest:.0f} | "
+            f"{max(first.values()):.0f} | {first['knee_l']:.1f} / {first['knee_r']:.1f} | "
+            f"{sum(rms.values()) / len(rms):.4f}")
+
+
 HEADERS = {
     "motor": "| run | env-control-steps over the limit (of ~72,000) | envs over | largest excess (N·m) | largest torque / limit | falls |",
     "pads": "| pad stiffness, case | falls | CoP in S (left / right) | largest median peak torque (N·m) | median squeeze (N) |",
+    "success": "| condition, controller | falls | CoP in S (left / right) | largest torque, any env (N·m) "
+               "| largest median peak, first cycle (N·m) | median knee peak, first cycle, left / right (N·m) "
+               "| RMS tracking error, mean over joints (rad) |",
 }
+ROWS = {"motor": lambda a: motor_rows(a.contact), "pads": lambda a: pad_rows(), "success": lambda a: success_rows()}
+CELLS = {"motor": motor_cells, "pads": pad_cells, "success": success_cells}
 
 
 def main() -> None:
@@ -86,11 +123,12 @@ def main() -> None:
     p.add_argument("study", choices=sorted(HEADERS))
     p.add_argument("out")
     p.add_argument("--contact", default="rigid", help="motor study: contact model of every row")
+    p.add_argument("--cases", nargs="*", default=None, help="success study: only the rows of these cases")
     p.add_argument("--envs", type=int, default=None, help="environments (default: the protocol's 200)")
     p.add_argument("--reuse", action="store_true", help="read a row's summary.json when OUT already holds it")
     a = p.parse_args()
-    rows = motor_rows(a.contact) if a.study == "motor" else pad_rows()
-    cells = motor_cells if a.study == "motor" else pad_cells
+    rows = [r for r in ROWS[a.study](a) if a.cases is None or r[0].split()[0] in a.cases]
+    cells = CELLS[a.study]
     print(HEADERS[a.study])
     print("|" + " --- |" * (HEADERS[a.study].count("|") - 1))
     for name, kw in rows:

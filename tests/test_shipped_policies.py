@@ -49,18 +49,32 @@ def test_shipped_summary_is_the_success_test_evaluation(case: str) -> None:
 
 
 def test_a_policy_evaluates_on_the_contact_model_it_was_trained_on(tmp_path: Path) -> None:
-    # The shipped policies' run configs predate the elastic pads (no `contact` table): they were
-    # trained on rigid contacts, and evaluate on them although the default is now the pads.
+    # A policy whose run config predates the elastic pads (no `contact` table) was trained on rigid
+    # contacts and evaluates on them although the default is now the pads; one trained on the pads
+    # (the shipped Case 1) evaluates on the pads.
+    import tomllib
+
+    import torch
+
     from exorl import cli
     from exorl.policy_io import find_training_env, training_contact_model
+    from exorl.ppo.checkpoint import save_checkpoint
+    from exorl.train import to_toml
 
     assert exorl.resolve_config("case1")["contact"]["model"] == "compliant"
-    folder = POLICIES / "case1"
-    trained = training_contact_model(find_training_env(folder / "policy.pt"))
-    assert trained == "rigid"
-    for extra, want in (([], trained), (["--env", "contact.model=compliant"], "compliant")):
-        out = tmp_path / want
-        argv = ["evaluate", "--checkpoint", str(folder / "policy.pt"), "--envs", "1", "--cycles", "1",
+    shipped = POLICIES / "case1" / "policy.pt"
+    assert training_contact_model(find_training_env(shipped)) == "compliant"
+    data = torch.load(shipped, weights_only=True)
+    env = tomllib.loads(data["run"]["env_toml"])
+    del env["contact"]
+    data["run"]["env_toml"] = to_toml(env)
+    legacy = tmp_path / "legacy" / "policy.pt"
+    save_checkpoint(legacy, data)
+    assert training_contact_model(find_training_env(legacy, data)) == "rigid"
+    for checkpoint, extra, want in ((legacy, [], "rigid"), (legacy, ["--env", "contact.model=compliant"], "compliant"),
+                                    (shipped, [], "compliant")):
+        out = tmp_path / f"{checkpoint.parent.name}_{want}"
+        argv = ["evaluate", "--checkpoint", str(checkpoint), "--envs", "1", "--cycles", "1",
                 "--out", str(out), "--no-progress", "--no-mcap", "--no-figures", *extra]
         assert cli.main(argv) == 0
         summary = json.loads((out / "summary.json").read_text())
