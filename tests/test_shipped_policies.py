@@ -54,17 +54,15 @@ def test_a_policy_evaluates_on_the_contact_model_it_was_trained_on(tmp_path: Pat
     # (the shipped Case 1) evaluates on the pads.
     import tomllib
 
-    import torch
-
     from exorl import cli
     from exorl.policy_io import find_training_env, training_contact_model
-    from exorl.ppo.checkpoint import save_checkpoint
+    from exorl.ppo.checkpoint import load_checkpoint, save_checkpoint
     from exorl.train import to_toml
 
     assert exorl.resolve_config("case1")["contact"]["model"] == "compliant"
     shipped = POLICIES / "case1" / "policy.pt"
     assert training_contact_model(find_training_env(shipped)) == "compliant"
-    data = torch.load(shipped, weights_only=True)
+    data = load_checkpoint(shipped)
     env = tomllib.loads(data["run"]["env_toml"])
     del env["contact"]
     data["run"]["env_toml"] = to_toml(env)
