@@ -1,0 +1,102 @@
+"""Env-steps/s of two builds of exorl (or two thread counts of one), timed in alternating slices.
+
+On a shared, noisy machine two benchmarks run one after the other see different machines; here two
+worker processes, each holding a built batch, step in turns of ``--slice-s`` seconds, so both see the
+same noise. Each worker imports exorl from its own ``PYTHONPATH`` (an empty one is this checkout's
+build) and steps 16 envs of zero residual actions on the elastic pads, the loop of
+docs/research/2026-12-21-speed-after-0004.md, which any build since bf7fde9 accepts.
+
+usage: python scripts/paired_bench.py A B [--configs case1 case3] [--slices 40] [--slice-s 0.5]
+  A, B: PYTHONPATH:THREADS, e.g. ../old/python:1 :1 (the old build against this one on one thread)
+  or :1 :2 (this build, one thread against two)
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+
+NUM_ENVS = 16
+
+
+def worker(config: str, threads: int) -> None:
+    """Steps a batch for the seconds given on each stdin line; prints env-steps and seconds."""
+    import numpy as np
+
+    import exorl
+
+    env = exorl.make_vec(config, num_envs=NUM_ENVS, seed=0, num_threads=threads, action_mode="residual",
+                         **{"contact.model": "compliant"})
+    env.reset(seed=0)
+    zeros = np.zeros((NUM_ENVS, 8), np.float32)
+    for _ in range(5):
+        env.step(zeros)
+    print("ready", flush=True)
+    for line in sys.stdin:
+        steps, start = 0, time.perf_counter()
+        while time.perf_counter() - start < float(line):
+            env.step(zeros)
+            steps += NUM_ENVS
+        print(steps, time.perf_counter() - start, flush=True)
+
+
+def start(spec: str, config: str) -> subprocess.Popen:
+    """A worker for ``PYTHONPATH:THREADS``, ready to step."""
+    path, threads = spec.rsplit(":", 1)
+    env = dict(os.environ, PYTHONPATH=os.path.abspath(path)) if path else dict(os.environ)
+    p = subprocess.Popen([sys.executable, __file__, "--worker", config, threads], stdin=subprocess.PIPE,
+                         stdout=subprocess.PIPE, text=True, env=env)
+    if p.stdout.readline().strip() != "ready":
+        raise SystemExit(f"worker {spec} for {config} did not start")
+    return p
+
+
+def compare(a: str, b: str, config: str, slices: int, slice_s: float) -> str:
+    """One table row: both rates over all slices, their ratio and the spread of the slices' ratios."""
+    procs = [start(a, config), start(b, config)]
+    totals = [[0, 0.0], [0, 0.0]]
+    ratios = []
+    for i in range(slices):
+        rate = [0.0, 0.0]
+        for k in (0, 1) if i % 2 == 0 else (1, 0):
+            procs[k].stdin.write(f"{slice_s}\n")
+            procs[k].stdin.flush()
+            steps, seconds = procs[k].stdout.readline().split()
+            totals[k][0] += int(steps)
+            totals[k][1] += float(seconds)
+            rate[k] = int(steps) / float(seconds)
+        ratios.append(rate[1] / rate[0])
+    for p in procs:
+        p.stdin.close()
+        p.wait()
+    ra, rb = (steps / seconds for steps, seconds in totals)
+    ratios.sort()
+    q = len(ratios) // 4
+    return (f"| {config} | {a} | {ra:,.0f} | {b} | {rb:,.0f} | {rb / ra:.2f}x | "
+            f"{ratios[q]:.2f}-{ratios[len(ratios) - 1 - q]:.2f} |")
+
+
+def main() -> int:
+    if sys.argv[1:2] == ["--worker"]:
+        worker(sys.argv[2], int(sys.argv[3]))
+        return 0
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("a", help="PYTHONPATH:THREADS of the first build")
+    p.add_argument("b", help="PYTHONPATH:THREADS of the second build")
+    p.add_argument("--configs", nargs="+", default=["case1", "case3"])
+    p.add_argument("--slices", type=int, default=40, help="turns each")
+    p.add_argument("--slice-s", type=float, default=0.5, help="seconds per turn")
+    args = p.parse_args()
+    print(f"{NUM_ENVS} envs, elastic pads, {args.slices} turns of {args.slice_s} s each")
+    print("| preset | A | A env-steps/s | B | B env-steps/s | B / A | slices' B / A, quartiles |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for config in args.configs:
+        print(compare(args.a, args.b, config, args.slices, args.slice_s), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
