@@ -3,10 +3,10 @@
 On a shared, noisy machine two benchmarks run one after the other see different machines; here two
 worker processes, each holding a built batch, step in turns of ``--slice-s`` seconds, so both see the
 same noise. Each worker imports exorl from its own ``PYTHONPATH`` (an empty one is this checkout's
-build) and steps 16 envs of zero residual actions on the elastic pads, the loop of
+build) and steps ``--envs`` envs (16 unless told) of zero residual actions on the elastic pads, the loop of
 docs/research/2026-12-21-speed-after-0004.md, which any build since bf7fde9 accepts.
 
-usage: python scripts/paired_bench.py A B [--configs case1 case3] [--slices 40] [--slice-s 0.5]
+usage: python scripts/paired_bench.py A B [--configs case1 case3] [--envs 16] [--slices 40] [--slice-s 0.5]
   A, B: PYTHONPATH:THREADS, e.g. ../old/python:1 :1 (the old build against this one on one thread)
   or :1 :2 (this build, one thread against two)
 """
@@ -19,19 +19,16 @@ import subprocess
 import sys
 import time
 
-NUM_ENVS = 16
-
-
-def worker(config: str, threads: int) -> None:
+def worker(config: str, threads: int, num_envs: int) -> None:
     """Steps a batch for the seconds given on each stdin line; prints env-steps and seconds."""
     import numpy as np
 
     import exorl
 
-    env = exorl.make_vec(config, num_envs=NUM_ENVS, seed=0, num_threads=threads, action_mode="residual",
+    env = exorl.make_vec(config, num_envs=num_envs, seed=0, num_threads=threads, action_mode="residual",
                          **{"contact.model": "compliant"})
     env.reset(seed=0)
-    zeros = np.zeros((NUM_ENVS, 8), np.float32)
+    zeros = np.zeros((num_envs, 8), np.float32)
     for _ in range(5):
         env.step(zeros)
     print("ready", flush=True)
@@ -39,24 +36,24 @@ def worker(config: str, threads: int) -> None:
         steps, start = 0, time.perf_counter()
         while time.perf_counter() - start < float(line):
             env.step(zeros)
-            steps += NUM_ENVS
+            steps += num_envs
         print(steps, time.perf_counter() - start, flush=True)
 
 
-def start(spec: str, config: str) -> subprocess.Popen:
+def start(spec: str, config: str, num_envs: int) -> subprocess.Popen:
     """A worker for ``PYTHONPATH:THREADS``, ready to step."""
     path, threads = spec.rsplit(":", 1)
     env = dict(os.environ, PYTHONPATH=os.path.abspath(path)) if path else dict(os.environ)
-    p = subprocess.Popen([sys.executable, __file__, "--worker", config, threads], stdin=subprocess.PIPE,
+    p = subprocess.Popen([sys.executable, __file__, "--worker", config, threads, str(num_envs)], stdin=subprocess.PIPE,
                          stdout=subprocess.PIPE, text=True, env=env)
     if p.stdout.readline().strip() != "ready":
         raise SystemExit(f"worker {spec} for {config} did not start")
     return p
 
 
-def compare(a: str, b: str, config: str, slices: int, slice_s: float) -> str:
+def compare(a: str, b: str, config: str, num_envs: int, slices: int, slice_s: float) -> str:
     """One table row: both rates over all slices, their ratio and the spread of the slices' ratios."""
-    procs = [start(a, config), start(b, config)]
+    procs = [start(a, config, num_envs), start(b, config, num_envs)]
     totals = [[0, 0.0], [0, 0.0]]
     ratios = []
     for i in range(slices):
@@ -81,20 +78,21 @@ def compare(a: str, b: str, config: str, slices: int, slice_s: float) -> str:
 
 def main() -> int:
     if sys.argv[1:2] == ["--worker"]:
-        worker(sys.argv[2], int(sys.argv[3]))
+        worker(sys.argv[2], int(sys.argv[3]), int(sys.argv[4]))
         return 0
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("a", help="PYTHONPATH:THREADS of the first build")
     p.add_argument("b", help="PYTHONPATH:THREADS of the second build")
     p.add_argument("--configs", nargs="+", default=["case1", "case3"])
+    p.add_argument("--envs", type=int, default=16, help="envs of each batch")
     p.add_argument("--slices", type=int, default=40, help="turns each")
     p.add_argument("--slice-s", type=float, default=0.5, help="seconds per turn")
     args = p.parse_args()
-    print(f"{NUM_ENVS} envs, elastic pads, {args.slices} turns of {args.slice_s} s each")
+    print(f"{args.envs} envs, elastic pads, {args.slices} turns of {args.slice_s} s each")
     print("| preset | A | A env-steps/s | B | B env-steps/s | B / A | slices' B / A, quartiles |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for config in args.configs:
-        print(compare(args.a, args.b, config, args.slices, args.slice_s), flush=True)
+        print(compare(args.a, args.b, config, args.envs, args.slices, args.slice_s), flush=True)
     return 0
 
 
