@@ -258,15 +258,16 @@ def test_weak_motors_fall_by_height_and_each_fall_is_listed_with_its_draw() -> N
     # the descent (~20 N m at the knee): every env's pelvis sinks out of its height band mid-squat.
     # Saturated all the way down, no joint applies more than its (drawn) limit in any physics step.
     from exorl.rollout import collect
-    from exorl.statistics import motor_limits, summarize
+    from exorl.statistics import summarize
 
     kw = dict(randomization="train", rsi=False, episode_cycles=1, action_mode="residual", **{"pd.torque_scale": 0.05})
     env = exorl.make_vec("case1", num_envs=3, seed=1, **kw)
     r = collect(env, lambda obs: np.zeros((obs.shape[0], 8), np.float32), 1, env.episode_steps, 30.0, progress=False)
     env.close()
     info = exorl.model_info("case1")
-    limits = motor_limits(info, exorl.resolve_config("case1", **kw), r)
-    s = summarize(r, {"lateral": 0.07, "forward": 0.11}, list(info["joint_names"]), limits)
+    s = summarize(r, {"lateral": 0.07, "forward": 0.11}, list(info["joint_names"]))
+    # each env's limit is its drawn strength times 5 % of the URDF's 100 N m
+    np.testing.assert_allclose(r.draws["motor_limit"], 5.0 * r.draws["strength"], rtol=1e-6)
     assert s["motor_limit"]["largest_ratio"] > 0.99, "the descent saturates the knees"
     assert s["motor_limit"]["steps_over_fraction"] == 0.0, s["motor_limit"]
     assert s["falls"] == 3 and s["falls_by_reason"]["height"] == 3

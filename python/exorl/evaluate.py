@@ -25,7 +25,7 @@ from exorl import _core
 from exorl.config import overrides_json, parse_assignments, protocol
 from exorl.policy_io import RUN_CONFIG, EvaluationError, check_interface, load_for_env, training_overrides
 from exorl.rollout import collect
-from exorl.statistics import motor_limits, push_recovery, summarize
+from exorl.statistics import push_recovery, summarize
 
 CONTROLLERS = ("policy", "pd-reference")
 
@@ -153,7 +153,7 @@ def run(opts: EvaluateOptions) -> int:
         "human": bool(resolved["human"]["enabled"]), "cycles": opts.cycles,
         "steps_per_cycle": steps_per_cycle, "control_hz": control_hz, "stable_region": region,
         "contact_model": resolved["contact"]["model"],
-        **summarize(rollout, region, list(info["joint_names"]), motor_limits(info, resolved, rollout)),
+        **summarize(rollout, region, list(info["joint_names"])),
         "cop_in_region_after_push": push_recovery(rollout, resolved["perturbation"]),
         "rollout_wall_s": wall,
     }

@@ -17,7 +17,7 @@ from tqdm import tqdm
 import exorl
 
 #: Per-episode randomization draws kept from the reset's info.
-DRAWS = ("friction", "latency", "strength", "total_mass")
+DRAWS = ("friction", "latency", "strength", "motor_limit", "total_mass")
 
 
 @dataclass

@@ -116,9 +116,10 @@ def _named(values: np.ndarray, names: tuple[str, ...] | list[str]) -> dict[str, 
 LIMIT_TOLERANCE_NM = 1e-3
 
 
-def motor_limit(r: Rollout, limits: np.ndarray, joints: list[str]) -> dict[str, Any]:
-    """How often and by how much any joint applied more than its motor's limit ``limits`` (N, J),
-    N·m, over the steps each env lived (from the per-interval peaks ``torque_peak``)."""
+def motor_limit(r: Rollout, joints: list[str]) -> dict[str, Any]:
+    """How often and by how much any joint applied more than its motor's limit (the draw
+    ``motor_limit``, (N, J) N·m) over the steps each env lived (from the per-interval peaks ``torque_peak``)."""
+    limits = np.asarray(r.draws["motor_limit"], dtype=np.float64)
     excess = np.abs(r.torque_peak) - limits[None]
     over = (excess > LIMIT_TOLERANCE_NM) & r.alive[..., None]
     ratio = np.where(r.alive[..., None], np.abs(r.torque_peak) / limits[None], 0.0)
@@ -131,9 +132,8 @@ def motor_limit(r: Rollout, limits: np.ndarray, joints: list[str]) -> dict[str, 
     }
 
 
-def summarize(r: Rollout, region: dict[str, float], joints: list[str], limits: np.ndarray) -> dict[str, Any]:
-    """The statistics of ``summary.json`` (see the module docstring for their conventions);
-    ``limits`` (N, J) are each env's motor limits, N·m."""
+def summarize(r: Rollout, region: dict[str, float], joints: list[str]) -> dict[str, Any]:
+    """The statistics of ``summary.json`` (see the module docstring for their conventions)."""
     alive = r.alive
     m = alive[..., None]
     N = alive.shape[1]
@@ -181,7 +181,7 @@ def summarize(r: Rollout, region: dict[str, float], joints: list[str], limits: n
         "reward_per_cycle_mean": [float(v) for v in per_cycle.mean(0)],
         "reward_per_cycle": [[float(v) for v in row] for row in per_cycle],
         "peak_abs_torque": {"first_cycle": peaks(first), "overall": peaks(abs_tau)},
-        "motor_limit": motor_limit(r, limits, joints),
+        "motor_limit": motor_limit(r, joints),
         "rms_tracking_error": _named(rms, joints),
         "peak_perturbation_force": force_peaks(r.perturbation_forces),
         "peak_strap_force": force_peaks(r.strap_forces),
@@ -225,10 +225,3 @@ def _falls(r: Rollout, joints: list[str]) -> dict[str, Any]:
                     "total_mass_kg": float(r.draws["total_mass"][i]), "strength": _named(strength[i], joints)}
                    for i in fallen],
     }
-
-
-def motor_limits(info: dict[str, Any], resolved: dict[str, Any], r: Rollout) -> np.ndarray:
-    """(N, J) each env's motor limits, N·m: the URDF effort limits times ``pd.torque_scale`` times
-    the env's drawn motor strength."""
-    effort = np.asarray(info["effort_limits"], dtype=np.float64) * float(resolved["pd"]["torque_scale"])
-    return effort[None] * np.asarray(r.draws["strength"], dtype=np.float64)

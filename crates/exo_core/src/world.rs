@@ -388,6 +388,11 @@ impl ExoWorld {
         self.actuators.map(|a| v[a.dof] as f64)
     }
 
+    /// Each motor's torque limit, N·m: the URDF effort limit times the motor strength.
+    pub fn motor_limits(&self) -> [f64; NUM_JOINTS] {
+        self.actuators.map(|a| a.limit)
+    }
+
     /// Torques applied during the last physics step, N·m.
     pub fn torques(&self) -> [f64; NUM_JOINTS] {
         self.torque
