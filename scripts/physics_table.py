@@ -14,7 +14,7 @@ Studies:
 - ``success``: the shipped policies against PD tracking on every condition of their success test
   (docs/reproduction.md): Case 1; Case 2 at 1.0x, 1.75x and 2.0x pushes of 25 ms, of 50 ms and of
   the authors' smoothed schedule (``case2_smooth``); Case 3 with the human's masses at 1.0x, 0.8x
-  and 1.2x. ``--cases`` keeps some of them.
+  and 1.2x. ``--cases`` keeps the rows of some cases, in any study.
 
 usage: python scripts/physics_table.py {motor,pads,success} OUT [--contact rigid|compliant] [--cases case1 ...]
                                         [--envs N] [--reuse]
@@ -123,7 +123,7 @@ def main() -> None:
     p.add_argument("study", choices=sorted(HEADERS))
     p.add_argument("out")
     p.add_argument("--contact", default="rigid", help="motor study: contact model of every row")
-    p.add_argument("--cases", nargs="*", default=None, help="success study: only the rows of these cases")
+    p.add_argument("--cases", nargs="*", default=None, help="only the rows of these cases (any study)")
     p.add_argument("--envs", type=int, default=None, help="environments (default: the protocol's 200)")
     p.add_argument("--reuse", action="store_true", help="read a row's summary.json when OUT already holds it")
     a = p.parse_args()
