@@ -19,6 +19,7 @@ import subprocess
 import sys
 import time
 
+
 def worker(config: str, threads: int, num_envs: int) -> None:
     """Steps a batch for the seconds given on each stdin line; prints env-steps and seconds."""
     import numpy as np
