@@ -23,6 +23,7 @@ import numpy as np
 import exorl
 from exorl import _core
 from exorl.config import overrides_json, parse_assignments, protocol
+from exorl.distributed import LOCAL, address_help
 from exorl.policy_io import RUN_CONFIG, EvaluationError, check_interface, load_for_env, training_overrides
 from exorl.rollout import collect
 from exorl.statistics import push_recovery, summarize
@@ -57,9 +58,7 @@ class EvaluateOptions:
     progress: bool | None = field(default=None, metadata={
         "help": "show a progress bar (default: only when stderr is a terminal)"})
     ray: str | None = field(default=None, metadata={
-        "const": "local",
-        "help": "shard the episodes over Ray tasks: a bare --ray starts Ray on this machine; auto, HOST:PORT "
-                "or ray://HOST:10001 joins a cluster (same summary as unsharded; needs pip install 'exorl[ray]')"})
+        "const": LOCAL, "help": address_help("shard the episodes over Ray tasks, with the summary of an unsharded run")})
     workers: int = field(default=2, metadata={"help": "shards of the episodes (with --ray), one Ray task each"})
     worker_cpus: int = field(default=1, metadata={"help": "CPUs of each shard's task, its env threads (with --ray)"})
 

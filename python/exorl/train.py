@@ -39,6 +39,7 @@ import exorl
 from exorl import ConfigError
 from exorl.atomic import write_atomic
 from exorl.config import parse_assignments
+from exorl.distributed import LOCAL, address_help
 from exorl.policy_io import flat
 
 #: Columns of ``curve.csv``, one row every ``--curve-every`` updates (and after the last one).
@@ -92,9 +93,7 @@ class TrainOptions:
     progress: bool | None = field(default=None, metadata={
         "help": "show the progress bar (default: only when stderr is a terminal)"})
     ray: str | None = field(default=None, metadata={
-        "const": "local",
-        "help": "sample on Ray workers: a bare --ray starts Ray on this machine; auto, HOST:PORT or "
-                "ray://HOST:10001 joins a cluster (needs pip install 'exorl[ray]')"})
+        "const": LOCAL, "help": address_help("sample on Ray workers")})
     workers: int = field(default=2, metadata={"help": "Ray workers (with --ray), each a Ray actor owning a block of envs"})
     envs_per_worker: int | None = field(default=None, metadata={
         "help": "envs of each Ray worker (with --ray; sets --num-envs to workers x this; default: num_envs / workers)"})

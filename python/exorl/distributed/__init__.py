@@ -20,6 +20,12 @@ from exorl import ExorlError
 LOCAL = "local"
 
 
+def address_help(what: str) -> str:
+    """The help text of a command's ``--ray [ADDRESS]`` option; ``what`` says what Ray does there."""
+    return (f"{what}: a bare --ray starts Ray on this machine; auto, HOST:PORT or ray://HOST:10001 "
+            "joins a cluster (needs pip install 'exorl[ray]')")
+
+
 class DistributedError(ExorlError):
     """Ray is missing, or the cluster cannot host the workers asked for; the message says why."""
 
