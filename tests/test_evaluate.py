@@ -24,7 +24,7 @@ SUMMARY_KEYS = (
     "episodes", "seed", "config", "controller", "fall_rate", "cop_in_region_fraction", "reward_mean",
     "reward_terms_mean", "reward_per_cycle", "reward_per_cycle_mean", "peak_abs_torque",
     "rms_tracking_error", "peak_perturbation_force", "peak_strap_force", "cop_lateral_symmetry",
-    "cop_loaded_fraction", "episode_length_steps", "stable_region",
+    "cop_loaded_fraction", "episode_length_steps", "stable_region", "foot_travel",
 )
 
 
@@ -85,6 +85,10 @@ def test_summary_has_every_key_with_finite_values(evaluated: Path) -> None:
         assert set(s["peak_abs_torque"][part]["max"]) == set(joints)
     assert set(s["rms_tracking_error"]) == set(joints)
     assert set(s["peak_perturbation_force"]) == set(s["peak_strap_force"]) == set(_core.FORCE_BODIES)
+    # No pushes: friction holds the feet where they were put down. The sole centres move by the pads'
+    # shear and squeeze and by a foot rocking on its pads: a millimetre or so, far below a slide's 5 cm.
+    assert 0.0 <= s["foot_travel"]["slide_m"]["max"] < 2e-3
+    assert abs(s["foot_travel"]["rise_m"]["max"]) < 5e-3
     # The interface of the training env (from the run folder) is applied: residual, ±0.02 rad.
     assert s["overrides"]["action.mode"] == "residual"
     assert s["overrides"]["action.residual_range"] == pytest.approx([0.02, 0.02, 0.02, 0.002])

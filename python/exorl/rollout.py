@@ -47,6 +47,8 @@ class Rollout:
     """(T, N, J) applied joint torque of largest magnitude within each control interval, N·m."""
     action: np.ndarray
     perturbation_forces: np.ndarray
+    foot_travel: np.ndarray
+    """(T, N, 2, 2) each foot's horizontal slide and rise since the episode's start, m."""
     strap_forces: np.ndarray
     fell: np.ndarray
     length: np.ndarray
@@ -85,7 +87,7 @@ class Rollout:
     """(T, N, 2 feet, 4 sensors, 3) ground force on each sensor, its foot's frame, N."""
 
     RECORDED = ("reward_terms", "cop", "cop_loaded", "cop_in_region", "support_cop", "joint_pos", "ref_pos", "torque",
-                "torque_peak", "perturbation_forces", "strap_forces", "sensor_forces")
+                "torque_peak", "perturbation_forces", "strap_forces", "sensor_forces", "foot_travel")
 
 
 def collect(env: exorl.SquatVecEnv, act: Callable[[np.ndarray], np.ndarray], seed: int,

@@ -24,7 +24,11 @@ Conventions:
   ``push_recovery.png``; null without pushes);
 - ``foot_squeeze`` sums up the lateral force pair between the feet (``foot_squeeze``) over the
   steps with both feet loaded: its median and 95th percentile, the fraction above ``threshold_N``,
-  and for each foot the share of its steps with the lateral CoP outside S that carry such a preload.
+  and for each foot the share of its steps with the lateral CoP outside S that carry such a preload;
+- ``foot_travel`` sums up how far the feet moved from where each episode put them down (the
+  ``foot_travel`` info field, which ``episode.foot_slide`` and ``episode.foot_lift`` bound): each
+  environment's largest horizontal slide and rise of either foot, as the median and 90th percentile
+  over environments and the largest of all.
 """
 
 from __future__ import annotations
@@ -193,6 +197,7 @@ def summarize(r: Rollout, region: dict[str, float], joints: list[str]) -> dict[s
             "lateral_exits_under_preload": _named(
                 preloaded.sum((0, 1)) / np.maximum(lateral_out.sum((0, 1)), 1), FEET),
         },
+        "foot_travel": foot_travel(r),
         "cop_lateral_symmetry": {
             "mean_left": float(lat_l.mean()) if lat_l.size else 0.0,
             "mean_right": float(lat_r.mean()) if lat_r.size else 0.0,
@@ -201,6 +206,15 @@ def summarize(r: Rollout, region: dict[str, float], joints: list[str]) -> dict[s
             "correlation_left_vs_mirrored_right": corr,
         },
     }
+
+
+def foot_travel(r: Rollout) -> dict[str, dict[str, float]]:
+    """Each environment's largest slide and rise of either foot over the steps it lived (m): their
+    median and 90th percentile over environments, and the largest."""
+    lived = r.alive[..., None, None]
+    per_env = np.where(lived, r.foot_travel, -np.inf).max((0, 2))  # (N, [slide, rise])
+    return {name: {"median_env": float(np.median(v)), "p90_env": float(np.percentile(v, 90)), "max": float(v.max())}
+            for name, v in (("slide_m", per_env[:, 0]), ("rise_m", per_env[:, 1]))}
 
 
 def _falls(r: Rollout, joints: list[str]) -> dict[str, Any]:

@@ -156,6 +156,8 @@ pub struct StepInfo {
     pub sensor_forces: [[[f64; 3]; SENSORS_PER_FOOT]; NUM_FEET],
     /// Sole centre of each foot in the world, m.
     pub foot_pos: [[f64; 3]; NUM_FEET],
+    /// Each foot's sole-centre travel since the episode's start, m: horizontal distance and rise.
+    pub foot_travel: [[f64; 2]; NUM_FEET],
     /// Whole-system centre of mass, m.
     pub com: [f64; 3],
     /// Pelvis position, m.
@@ -258,6 +260,8 @@ pub fn info_fields(links: usize) -> Vec<InfoField> {
           "the whole-system CoP on the rectangle both feet's sensors span, in fractions of its half-width and half-length (±1 on its edges)"),
         f("sensor_forces", &[feet, SENSORS_PER_FOOT, 3], "N", "foot", Step, "each sensor's ground force, mean over the control interval"),
         f("foot_pos", &[feet, 3], "m", "world", Step, "each foot's sole centre"),
+        f("foot_travel", &[feet, 2], "m", "world", Step,
+          "each foot's sole-centre travel since the episode's start: horizontal distance and rise (what episode.foot_slide and episode.foot_lift bound)"),
         f("com", &[3], "m", "world", Step, "whole-system centre of mass (with the human)"),
         f("pelvis_pos", &[3], "m", "world", Step, "pelvis frame origin"),
         f("pelvis_quat", &[4], "1", "world (x, y, z, w)", Step, "pelvis orientation"),
@@ -436,6 +440,15 @@ impl ExoEnv {
         (self.world.link_pose(foot) * Point3::new(c[0], c[1], c[2])).coords
     }
 
+    /// Each foot's sole-centre travel since the episode's start, m: horizontal distance and rise
+    /// (what `episode.foot_slide` and `episode.foot_lift` bound).
+    fn foot_travel(&self) -> [[f64; 2]; NUM_FEET] {
+        std::array::from_fn(|i| {
+            let (p, start) = (self.sole_centre(self.model.feet[i]), self.foot_start[i]);
+            [(p.xy() - start.xy()).norm(), p.z - start.z]
+        })
+    }
+
     /// The state the policy sees at this instant (before latency).
     fn sense(&self) -> [f64; FRAME] {
         let mut f = [0.0; FRAME];
@@ -576,12 +589,11 @@ impl ExoEnv {
         if pelvis.rotation.angle_to(&r.root.rotation).to_degrees() > e.max_tilt_deg {
             return FallReason::Tilt;
         }
-        for (&f, start) in self.model.feet.iter().zip(&self.foot_start) {
-            let p = self.sole_centre(f);
-            if p.z - start.z > e.foot_lift {
+        for [slide, rise] in self.foot_travel() {
+            if rise > e.foot_lift {
                 return FallReason::FootLift;
             }
-            if (p.xy() - start.xy()).norm() > e.foot_slide {
+            if slide > e.foot_slide {
                 return FallReason::FootSlide;
             }
         }
@@ -617,6 +629,7 @@ impl ExoEnv {
         };
         let loaded = cops.map(|c| c.loaded);
         let soles = self.model.feet.map(|f| self.sole_centre(f));
+        let travel = self.foot_travel();
         let info = &mut self.info;
         info.reward_terms = reward::terms(&self.cfg.reward, &self.cfg.stable_region, &errors, &offsets, &loaded);
         info.cop = offsets;
@@ -630,6 +643,7 @@ impl ExoEnv {
         }
         info.sensor_forces = sensor_forces;
         info.foot_pos = soles.map(|p| [p.x, p.y, p.z]);
+        info.foot_travel = travel;
         info.com = [com.x, com.y, com.z];
         info.pelvis_pos = [pelvis.translation.x, pelvis.translation.y, pelvis.translation.z];
         let pq = pelvis.rotation.quaternion();
@@ -685,6 +699,7 @@ impl ExoEnv {
             "support_cop" => info.support_cop.iter().for_each(|v| put(*v)),
             "sensor_forces" => info.sensor_forces.iter().flatten().flatten().for_each(|v| put(*v)),
             "foot_pos" => info.foot_pos.iter().flatten().for_each(|v| put(*v)),
+            "foot_travel" => info.foot_travel.iter().flatten().for_each(|v| put(*v)),
             "com" => info.com.iter().for_each(|v| put(*v)),
             "pelvis_pos" => info.pelvis_pos.iter().for_each(|v| put(*v)),
             "pelvis_quat" => info.pelvis_quat.iter().for_each(|v| put(*v)),
