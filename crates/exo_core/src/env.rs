@@ -426,7 +426,7 @@ impl ExoEnv {
         self.actions = [a0; 3];
         self.step = 0;
         self.physics_step = 0;
-        self.foot_start = self.model.feet.map(|f| self.sole_centre(f));
+        self.foot_start = self.soles();
         let frame = self.sense();
         self.frames = [frame; RING];
         self.info = StepInfo::default();
@@ -440,11 +440,16 @@ impl ExoEnv {
         (self.world.link_pose(foot) * Point3::new(c[0], c[1], c[2])).coords
     }
 
-    /// Each foot's sole-centre travel since the episode's start, m: horizontal distance and rise
-    /// (what `episode.foot_slide` and `episode.foot_lift` bound).
-    fn foot_travel(&self) -> [[f64; 2]; NUM_FEET] {
+    /// Both feet's sole centres in the world, m.
+    fn soles(&self) -> [Vector3<f64>; NUM_FEET] {
+        self.model.feet.map(|f| self.sole_centre(f))
+    }
+
+    /// Each foot's travel from its sole centre at the episode's start to `soles`, m: horizontal
+    /// distance and rise (what `episode.foot_slide` and `episode.foot_lift` bound).
+    fn foot_travel(&self, soles: &[Vector3<f64>; NUM_FEET]) -> [[f64; 2]; NUM_FEET] {
         std::array::from_fn(|i| {
-            let (p, start) = (self.sole_centre(self.model.feet[i]), self.foot_start[i]);
+            let (p, start) = (soles[i], self.foot_start[i]);
             [(p.xy() - start.xy()).norm(), p.z - start.z]
         })
     }
@@ -589,7 +594,7 @@ impl ExoEnv {
         if pelvis.rotation.angle_to(&r.root.rotation).to_degrees() > e.max_tilt_deg {
             return FallReason::Tilt;
         }
-        for [slide, rise] in self.foot_travel() {
+        for [slide, rise] in self.foot_travel(&self.soles()) {
             if rise > e.foot_lift {
                 return FallReason::FootLift;
             }
@@ -628,8 +633,8 @@ impl ExoEnv {
             torque: reward::torque_error(&tau),
         };
         let loaded = cops.map(|c| c.loaded);
-        let soles = self.model.feet.map(|f| self.sole_centre(f));
-        let travel = self.foot_travel();
+        let soles = self.soles();
+        let travel = self.foot_travel(&soles);
         let info = &mut self.info;
         info.reward_terms = reward::terms(&self.cfg.reward, &self.cfg.stable_region, &errors, &offsets, &loaded);
         info.cop = offsets;
