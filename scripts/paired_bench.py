@@ -1,4 +1,4 @@
-"""Env-steps/s of two builds of exorl (or two thread counts of one), timed in alternating slices.
+"""Env-steps/s of two exorl builds, thread counts or process counts, timed in alternating slices.
 
 On a shared, noisy machine two benchmarks run one after the other see different machines; here two
 worker processes, each holding a built batch, step in turns of ``--slice-s`` seconds, so both see the
@@ -7,14 +7,16 @@ build) and steps ``--envs`` envs (16 unless told) of zero residual actions on th
 docs/research/2026-12-21-speed-after-0004.md, which any build since bf7fde9 accepts.
 
 usage: python scripts/paired_bench.py A B [--configs case1 case3] [--envs 16] [--slices 40] [--slice-s 0.5]
-  A, B: PYTHONPATH:THREADS, e.g. ../old/python:1 :1 (the old build against this one on one thread)
-  or :1 :2 (this build, one thread against two)
+  A, B: [Nx]PYTHONPATH:THREADS, e.g. ../old/python:1 :1 (the old build against this one on one thread),
+  :1 :2 (this build, one thread against two) or :1 2x:1 (one process against two processes of one
+  thread each stepping at once, their env-steps summed: the machine's ceiling for two threads)
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
 import subprocess
 import sys
 import time
@@ -41,33 +43,43 @@ def worker(config: str, threads: int, num_envs: int) -> None:
         print(steps, time.perf_counter() - start, flush=True)
 
 
-def start(spec: str, config: str, num_envs: int) -> subprocess.Popen:
-    """A worker for ``PYTHONPATH:THREADS``, ready to step."""
+def start(spec: str, config: str, num_envs: int) -> list[subprocess.Popen]:
+    """The workers for ``[Nx]PYTHONPATH:THREADS``, ready to step."""
+    count, spec = re.fullmatch(r"(?:(\d+)x)?(.*)", spec).groups()
     path, threads = spec.rsplit(":", 1)
     env = dict(os.environ, PYTHONPATH=os.path.abspath(path)) if path else dict(os.environ)
-    p = subprocess.Popen([sys.executable, __file__, "--worker", config, threads, str(num_envs)], stdin=subprocess.PIPE,
-                         stdout=subprocess.PIPE, text=True, env=env)
-    if p.stdout.readline().strip() != "ready":
-        raise SystemExit(f"worker {spec} for {config} did not start")
-    return p
+    procs = [subprocess.Popen([sys.executable, __file__, "--worker", config, threads, str(num_envs)],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env)
+             for _ in range(int(count or 1))]
+    for p in procs:
+        if p.stdout.readline().strip() != "ready":
+            raise SystemExit(f"worker {spec} for {config} did not start")
+    return procs
+
+
+def turn(procs: list[subprocess.Popen], slice_s: float) -> tuple[int, float]:
+    """One turn of ``procs`` stepping at once: their env-steps summed and their mean seconds."""
+    for p in procs:
+        p.stdin.write(f"{slice_s}\n")
+        p.stdin.flush()
+    results = [p.stdout.readline().split() for p in procs]
+    return sum(int(steps) for steps, _ in results), sum(float(s) for _, s in results) / len(procs)
 
 
 def compare(a: str, b: str, config: str, num_envs: int, slices: int, slice_s: float) -> str:
     """One table row: both rates over all slices, their ratio and the spread of the slices' ratios."""
-    procs = [start(a, config, num_envs), start(b, config, num_envs)]
+    groups = [start(a, config, num_envs), start(b, config, num_envs)]
     totals = [[0, 0.0], [0, 0.0]]
     ratios = []
     for i in range(slices):
         rate = [0.0, 0.0]
         for k in (0, 1) if i % 2 == 0 else (1, 0):
-            procs[k].stdin.write(f"{slice_s}\n")
-            procs[k].stdin.flush()
-            steps, seconds = procs[k].stdout.readline().split()
-            totals[k][0] += int(steps)
-            totals[k][1] += float(seconds)
-            rate[k] = int(steps) / float(seconds)
+            steps, seconds = turn(groups[k], slice_s)
+            totals[k][0] += steps
+            totals[k][1] += seconds
+            rate[k] = steps / seconds
         ratios.append(rate[1] / rate[0])
-    for p in procs:
+    for p in groups[0] + groups[1]:
         p.stdin.close()
         p.wait()
     ra, rb = (steps / seconds for steps, seconds in totals)
@@ -82,8 +94,8 @@ def main() -> int:
         worker(sys.argv[2], int(sys.argv[3]), int(sys.argv[4]))
         return 0
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("a", help="PYTHONPATH:THREADS of the first build")
-    p.add_argument("b", help="PYTHONPATH:THREADS of the second build")
+    p.add_argument("a", help="[Nx]PYTHONPATH:THREADS of the first build")
+    p.add_argument("b", help="[Nx]PYTHONPATH:THREADS of the second build")
     p.add_argument("--configs", nargs="+", default=["case1", "case3"])
     p.add_argument("--envs", type=int, default=16, help="envs of each batch")
     p.add_argument("--slices", type=int, default=40, help="turns each")
