@@ -37,6 +37,7 @@ def test_from_toml_table_and_back():
     ({"lr_schedule": "cosine"}, "lr_schedule 'cosine'"),
     ({"num_envs": 3}, "not a multiple of num_envs 3"),
     ({"minibatch_size": 100}, "minibatch_size 100 does not divide"),
+    ({"noise_correlation": 1.0}, r"noise_correlation must be in \[0, 1\)"),
 ])
 def test_rejects_bad_tables_naming_the_key(d, match):
     with pytest.raises(ValueError, match=match):

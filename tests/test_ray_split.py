@@ -11,7 +11,7 @@ import torch
 import exorl
 from exorl.ppo.models import ActorCritic
 from exorl.ppo.normalizer import Moments, ObsNormalizer
-from exorl.ppo.sampler import RolloutSampler, action_noise
+from exorl.ppo.sampler import RolloutSampler, action_noise, correlate
 from exorl.ppo.storage import RolloutStorage
 
 SETTING = dict(motion="stand", episode_cycles=1, randomization="train", action_mode="residual", num_threads=1)
@@ -25,6 +25,22 @@ def test_noise_of_an_env_depends_on_its_global_index_not_its_block():
     big = action_noise(0, 0, 0, 1000, 100, 8).double()
     assert abs(big.mean()) < 0.01 and abs(big.std() - 1) < 0.01
     assert abs(torch.corrcoef(big.reshape(-1, 8).T)[0, 1]) < 0.01
+
+
+def test_correlated_noise_has_unit_variance_the_stated_lag_correlation_and_restarts():
+    draws = action_noise(1, 0, 0, 2000, 40, 2)
+    c, eps, fresh = 0.9, draws[0], torch.zeros(2000, dtype=torch.bool)
+    steps = [eps]
+    for t in range(1, 40):
+        fresh[:] = t == 20
+        eps = correlate(draws[t], eps, fresh, c)
+        steps.append(eps)
+    noise = torch.stack(steps)
+    assert abs(noise.std() - 1) < 0.01
+    lag1 = (noise[1:20] * noise[:19]).mean()
+    assert abs(lag1 - c) < 0.01, lag1
+    assert torch.equal(noise[20], draws[20]), "a fresh start takes the draw itself"
+    assert abs((noise[20] * noise[19]).mean()) < 0.03
 
 
 def test_merged_moments_equal_those_of_the_whole_batch():
@@ -41,12 +57,14 @@ def test_merged_moments_equal_those_of_the_whole_batch():
     torch.testing.assert_close(n.var, whole.var, rtol=1e-13, atol=0)
 
 
-def test_two_blocks_of_envs_sample_the_rollout_of_all_envs():
+@pytest.mark.parametrize("correlation", [0.0, 0.9])
+def test_two_blocks_of_envs_sample_the_rollout_of_all_envs(correlation):
     model, normalizer = ActorCritic(exorl._core.OBS_DIM, 8, (16,), (16,), init_log_std=-1.0), ObsNormalizer(exorl._core.OBS_DIM)
     normalizer.merge(Moments.of(torch.randn(50, exorl._core.OBS_DIM) * 0.1))
 
     def rollout(first, n):
-        sampler = RolloutSampler(exorl.make_vec("case1", num_envs=n, seed=2, first_env=first, **SETTING), 2, first)
+        env = exorl.make_vec("case1", num_envs=n, seed=2, first_env=first, **SETTING)
+        sampler = RolloutSampler(env, 2, first, noise_correlation=correlation)
         storage = RolloutStorage(60, n, exorl._core.OBS_DIM, 8)
         moments = sampler.reset(9)
         results = [sampler.sample(u, model, normalizer, storage) for u in range(2)]
@@ -60,6 +78,11 @@ def test_two_blocks_of_envs_sample_the_rollout_of_all_envs():
     torch.testing.assert_close(ra.obs_moments.merge(rb.obs_moments).mean, r.obs_moments.mean)
     assert sorted(ra.episodes + rb.episodes) == r.episodes and r.episodes, "episodes end, in both"
     assert r.reward_sum == pytest.approx(ra.reward_sum + rb.reward_sum, rel=1e-12)
+    with torch.no_grad():  # the noise the actions were drawn with, and its correlation in time
+        eps = (whole.actions - model.distribution(whole.obs).loc) / model.log_std.exp()
+    same_episode = ~(whole.terminated | whole.truncated)[:-1, :, None]
+    lag1 = float((eps[1:] * eps[:-1])[same_episode.expand(-1, -1, 8)].mean() / (eps * eps).mean())
+    assert abs(lag1 - correlation) < 0.1, lag1
 
 
 def test_exorl_imports_without_ray_and_ray_option_names_the_extra(tmp_path):

@@ -63,7 +63,8 @@ class SamplerWorker:
         self.model = ActorCritic(obs_dim, action_dim, cfg.actor_hidden, cfg.critic_hidden)
         self.normalizer = ObsNormalizer(obs_dim, clip=cfg.obs_clip)
         self.storage = RolloutStorage(cfg.num_steps, num_envs, obs_dim, action_dim)
-        self.sampler = RolloutSampler(self.env, cfg.seed, first_env, reward_terms)
+        self.sampler = RolloutSampler(self.env, cfg.seed, first_env, reward_terms,
+                                      noise_correlation=cfg.noise_correlation)
 
     def pid(self) -> int:
         """The worker's process id."""

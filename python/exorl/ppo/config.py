@@ -65,6 +65,11 @@ class PPOConfig:
     """Standardise advantages within each minibatch."""
     init_log_std: float = 0.0
     """Initial log standard deviation of the Gaussian policy (state-independent, learned)."""
+    noise_correlation: float = 0.0
+    """Correlation ``c`` of each env's exploration noise from one control step to the next: the
+    standard normal draws ``n_t`` pass through ``eps_t = c eps_(t-1) + sqrt(1 - c^2) n_t`` (unit
+    variance at every step), restarted at ``eps = n`` where an episode or a rollout starts;
+    0 = independent draws (the paper's PPO)."""
     actor_output_gain: float = 1.0
     """Factor on the Xavier-uniform weights of the policy's output layer (1 = the paper's plain
     Xavier init); a small value starts the mean action near 0, i.e. at the reference in residual mode."""
@@ -90,6 +95,8 @@ class PPOConfig:
         for name in ("num_envs", "total_steps", "rollout_size", "minibatch_size", "num_epochs"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if not 0.0 <= self.noise_correlation < 1.0:
+            raise ValueError(f"noise_correlation must be in [0, 1), got {self.noise_correlation}")
         if self.rollout_size % self.num_envs:
             raise ValueError(f"rollout_size {self.rollout_size} is not a multiple of num_envs {self.num_envs}")
         if self.rollout_size % self.minibatch_size:

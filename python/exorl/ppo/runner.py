@@ -139,7 +139,8 @@ class OnPolicyRunner:
         """Completed PPO updates."""
         self.interrupts = DeferredInterrupts()
         self.sampling = sampling if sampling is not None else LocalSampling(
-            blocks, cfg.seed, self.reward_terms, on_step=self.interrupts.check)
+            blocks, cfg.seed, self.reward_terms, on_step=self.interrupts.check,
+            noise_correlation=cfg.noise_correlation)
         self.timings = {"sample_s": 0.0, "env_s": 0.0, "update_s": 0.0}
         """Cumulative wall time: rollouts (``sample_s``, of which ``env_s`` inside ``env.step``, the
         mean over the blocks of envs) and GAE + PPO updates (``update_s``); carried over on resume."""

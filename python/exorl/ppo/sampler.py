@@ -8,7 +8,8 @@ machine with ``K * M`` envs, nothing in a rollout depends on how the envs are sp
 - each env's dynamics are seeded from the run seed and its global index (``first_env`` of
   ``exorl.SquatVecEnv``, ``exo_core::batch::env_seed``);
 - each env's exploration noise is a counter-based hash of the run seed, the update, its global index,
-  the step and the action component (``action_noise``), not draws from a shared generator;
+  the step and the action component (``action_noise``), not draws from a shared generator, filtered
+  in time (``correlate``) only by the env's own episode ends;
 - the observation normaliser is held fixed during a rollout: every step is normalised with the
   statistics at the rollout's start, and the rollout's observations come back as ``Moments``, which
   the learner merges exactly (parallel mean and variance) before its update;
@@ -23,6 +24,7 @@ machine with ``K * M`` envs, nothing in a rollout depends on how the envs are sp
 from __future__ import annotations
 
 import copy
+import math
 import time
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
@@ -67,6 +69,14 @@ def action_noise(seed: int, update: int, first_env: int, num_envs: int, num_step
     u1 = ((h >> np.uint64(32)).astype(np.float64) + 0.5) / 2.0**32
     u2 = ((h & np.uint64(0xFFFFFFFF)).astype(np.float64) + 0.5) / 2.0**32
     return torch.from_numpy(np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2))
+
+
+def correlate(draws: torch.Tensor, previous: torch.Tensor, fresh: torch.Tensor, c: float) -> torch.Tensor:
+    """One step of ``PPOConfig.noise_correlation``'s AR(1) filter: standard normal ``draws`` (M, A)
+    and the last step's noise ``previous`` (M, A) -> this step's noise, ``c previous + sqrt(1 - c^2)
+    draws``, or ``draws`` itself in the envs where ``fresh`` (M,) (an episode or a rollout starts)."""
+    filtered = c * previous + math.sqrt(1.0 - c * c) * draws
+    return torch.where(fresh[:, None], draws, filtered)
 
 
 class EpisodeTracker:
@@ -124,16 +134,19 @@ class RolloutSampler:
             Actions are clipped to the action space's bounds before stepping.
         seed: the run seed (of the exploration noise).
         first_env: global index of ``env``'s first env.
+        noise_correlation: ``PPOConfig.noise_correlation``.
         reward_terms: names of the columns of ``infos["reward_terms"]`` when the env reports it.
         on_step: called after every env step (the runner's interrupt check).
     """
 
     def __init__(self, env: gym.vector.VectorEnv, seed: int, first_env: int = 0,
-                 reward_terms: Sequence[str] = REWARD_TERMS, on_step: Callable[[], None] | None = None) -> None:
+                 reward_terms: Sequence[str] = REWARD_TERMS, on_step: Callable[[], None] | None = None,
+                 noise_correlation: float = 0.0) -> None:
         self.env = env
         self.num_envs = env.num_envs
         self.seed = seed
         self.first_env = first_env
+        self.noise_correlation = noise_correlation
         self.reward_terms = tuple(reward_terms)
         self.on_step = on_step
         self.action_dim = int(np.prod(env.single_action_space.shape))
@@ -184,14 +197,20 @@ class RolloutSampler:
         episodes: list[tuple[int, int, float, int, bool]] = []
         reward_sum, term_sums, env_s = 0.0, None, 0.0
         obs = normalize(self.obs)
+        eps, fresh = noise[0], torch.ones(self.num_envs, dtype=torch.bool, device=device)
         for t in range(storage.num_steps):
-            actions, log_probs, values = policy.act(obs, noise[t])
+            if self.noise_correlation:
+                eps = correlate(noise[t], eps, fresh, self.noise_correlation)
+            else:
+                eps = noise[t]
+            actions, log_probs, values = policy.act(obs, eps)
             env_actions = np.clip(actions.cpu().numpy(), self.action_low, self.action_high)
             (next_obs, rewards, terminated, truncated, infos), seconds = yield env_actions
             env_s += seconds
             if self.on_step is not None:
                 self.on_step()
             done = terminated | truncated
+            fresh = torch.as_tensor(done, device=device)
             fell = terminated | np.asarray(infos.get("fell", False), dtype=bool)
             episodes += [(t, self.first_env + i, *rest) for i, *rest in self.episodes.step(rewards, done, fell & done)]
             reward_sum += float(np.sum(rewards, dtype=np.float64))
@@ -249,14 +268,15 @@ class LocalSampling:
     """
 
     def __init__(self, envs: gym.vector.VectorEnv | Sequence[gym.vector.VectorEnv], seed: int,
-                 reward_terms: Sequence[str] = REWARD_TERMS, on_step: Callable[[], None] | None = None) -> None:
+                 reward_terms: Sequence[str] = REWARD_TERMS, on_step: Callable[[], None] | None = None,
+                 noise_correlation: float = 0.0) -> None:
         self.envs = list(envs) if isinstance(envs, Sequence) else [envs]
         self.samplers, first = [], 0
         for env in self.envs:
             if getattr(env, "first_env", first) != first:
                 raise ValueError(f"the blocks of envs must follow each other: expected first_env {first}, "
                                  f"got {env.first_env}")
-            self.samplers.append(RolloutSampler(env, seed, first, reward_terms, on_step))
+            self.samplers.append(RolloutSampler(env, seed, first, reward_terms, on_step, noise_correlation))
             first += env.num_envs
         self.num_envs = first
         self.pool = ThreadPoolExecutor(len(self.envs), "exorl-env") if len(self.envs) > 1 else None
