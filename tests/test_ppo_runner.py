@@ -26,11 +26,11 @@ def config(updates, **kw):
 
 
 class RewardTerms(gym.vector.VectorWrapper):
-    """Adds a constant ``infos["reward_terms"]`` (N, 7) = 0.1 * (1..7), like exorl's env."""
+    """Adds a constant ``infos["reward_terms"]`` (N, terms) = 0.1 * (1, 2, ...), like exorl's env."""
 
     def step(self, actions):
         obs, r, term, trunc, infos = self.env.step(actions)
-        infos["reward_terms"] = np.tile(0.1 * np.arange(1, 8), (self.num_envs, 1))
+        infos["reward_terms"] = np.tile(0.1 * np.arange(1, len(REWARD_TERMS) + 1), (self.num_envs, 1))
         return obs, r, term, trunc, infos
 
 

@@ -92,6 +92,8 @@ pub struct RewardConfig {
     pub w_com: f64,
     pub w_cop: f64,
     pub w_torque: f64,
+    #[serde(default)]
+    pub w_slip: f64,
     pub sigma_p: f64,
     pub sigma_v: f64,
     pub sigma_e: f64,
@@ -100,6 +102,8 @@ pub struct RewardConfig {
     pub sigma_com: f64,
     pub sigma_cop: f64,
     pub sigma_torque: f64,
+    #[serde(default)]
+    pub sigma_slip: f64,
 }
 
 /// The stable region S around each foot's centre.

@@ -1,5 +1,5 @@
 //! One squat environment at the control rate: actions through the low-pass filter and linear
-//! interpolation to PD targets over the physics sub-steps, delayed observations, the seven reward
+//! interpolation to PD targets over the physics sub-steps, delayed observations, the reward
 //! terms, termination on a fall and truncation at the episode's end.
 //!
 //! ## Observation
@@ -178,7 +178,7 @@ pub struct StepInfo {
     /// Reference joint angles at this step, rad.
     pub ref_pos: [f64; NUM_JOINTS],
     /// Unweighted reward terms (p, v, e, root, com, cop, torque).
-    pub reward_terms: [f64; 7],
+    pub reward_terms: [f64; REWARD_TERMS.len()],
     /// Perturbation forces (hip, femur l/r, tibia l/r), world frame, N.
     pub perturbation_forces: [[f64; 3]; NUM_FORCE_BODIES],
     /// Strap forces (pelvis, femur l/r, tibia l/r) on the exoskeleton, N; zero without the human.
@@ -430,7 +430,7 @@ impl ExoEnv {
         let frame = self.sense();
         self.frames = [frame; RING];
         self.info = StepInfo::default();
-        self.fill_info(FallReason::None);
+        self.fill_info(FallReason::None, 0.0);
         Ok(())
     }
 
@@ -540,6 +540,7 @@ impl ExoEnv {
         self.prev_target = self.target;
         self.target = raw;
         self.actions = [self.actions[1], self.actions[2], a];
+        let soles_before = self.soles();
 
         let n = self.cfg.substeps();
         let dt = self.world.dt();
@@ -572,7 +573,9 @@ impl ExoEnv {
         let terminated = reason != FallReason::None;
         self.info.torque = torque_sum.map(|t| t / n as f64);
         self.info.torque_peak = torque_peak;
-        self.fill_info(reason);
+        let control_dt = 1.0 / self.cfg.sim.control_hz;
+        let slip = self.soles().iter().zip(&soles_before).map(|(p, p0)| ((p.xy() - p0.xy()) / control_dt).norm_squared()).sum();
+        self.fill_info(reason, slip);
         let r = if terminated { 0.0 } else { reward::total(&self.cfg.reward, &self.info.reward_terms) };
         let truncated = !terminated && self.step >= self.episode_steps();
         Ok((r, terminated, truncated))
@@ -608,7 +611,8 @@ impl ExoEnv {
         FallReason::None
     }
 
-    fn fill_info(&mut self, reason: FallReason) {
+    /// Fills `self.info` at this instant; `slip` is [`reward::Errors::slip`] over the step that led here.
+    fn fill_info(&mut self, reason: FallReason, slip: f64) {
         let w = &self.world;
         let r = self.table.at(self.phase0 + self.step);
         let pelvis = w.link_pose(0);
@@ -631,6 +635,7 @@ impl ExoEnv {
             root_rot,
             com: (exo_com - r.com).norm_squared(),
             torque: reward::torque_error(&tau),
+            slip,
         };
         let loaded = cops.map(|c| c.loaded);
         let soles = self.soles();

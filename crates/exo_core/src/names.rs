@@ -28,7 +28,7 @@ pub const SENSORS: [&str; SENSORS_PER_FOOT] =
     ["sensor_front_left", "sensor_front_right", "sensor_back_left", "sensor_back_right"];
 
 /// Reward terms, in the order of `reward_terms` arrays.
-pub const REWARD_TERMS: [&str; 7] = ["p", "v", "e", "root", "com", "cop", "torque"];
+pub const REWARD_TERMS: [&str; 8] = ["p", "v", "e", "root", "com", "cop", "torque", "slip"];
 
 /// Number of [`FORCE_BODIES`].
 pub const NUM_FORCE_BODIES: usize = 5;

@@ -1,8 +1,12 @@
-//! The paper's seven reward terms, one function each, `exp(-sigma * squared error)`, weighted by
-//! the scales of [`RewardConfig`]. Terms are reported in [`crate::names::REWARD_TERMS`] order.
+//! The paper's seven reward terms and a foot-slip term of ours (weight 0 in the presets), one
+//! function each, `exp(-sigma * squared error)`, weighted by the scales of [`RewardConfig`].
+//! Terms are reported in [`crate::names::REWARD_TERMS`] order.
 
 use crate::config::{RewardConfig, StableRegion};
-use crate::names::NUM_JOINTS;
+use crate::names::{NUM_JOINTS, REWARD_TERMS};
+
+/// Number of reward terms.
+pub const NUM_TERMS: usize = REWARD_TERMS.len();
 use rapier3d::na::{Isometry3, Vector3};
 
 /// The squared errors each term is computed from.
@@ -22,6 +26,8 @@ pub struct Errors {
     pub com: f64,
     /// Sum over joints of τ², (N·m)².
     pub torque: f64,
+    /// Sum over feet of the sole centre's horizontal speed² over the control step, (m/s)².
+    pub slip: f64,
 }
 
 /// Sum of squared differences.
@@ -73,14 +79,28 @@ pub fn reward_torque(c: &RewardConfig, e: &Errors) -> f64 {
     (-c.sigma_torque * e.torque).exp()
 }
 
-/// All seven terms, unweighted, in [`crate::names::REWARD_TERMS`] order.
-pub fn terms(c: &RewardConfig, region: &StableRegion, e: &Errors, cops: &[[f64; 2]; 2], loaded: &[bool; 2]) -> [f64; 7] {
-    [reward_p(c, e), reward_v(c, e), reward_e(c, e), reward_root(c, e), reward_com(c, e), reward_cop(c, region, cops, loaded), reward_torque(c, e)]
+/// Foot-slip term: 1 while the feet hold their place on the ground.
+pub fn reward_slip(c: &RewardConfig, e: &Errors) -> f64 {
+    (-c.sigma_slip * e.slip).exp()
+}
+
+/// All terms, unweighted, in [`crate::names::REWARD_TERMS`] order.
+pub fn terms(c: &RewardConfig, region: &StableRegion, e: &Errors, cops: &[[f64; 2]; 2], loaded: &[bool; 2]) -> [f64; NUM_TERMS] {
+    [
+        reward_p(c, e),
+        reward_v(c, e),
+        reward_e(c, e),
+        reward_root(c, e),
+        reward_com(c, e),
+        reward_cop(c, region, cops, loaded),
+        reward_torque(c, e),
+        reward_slip(c, e),
+    ]
 }
 
 /// The weighted sum `r = sum w_i r_i`.
-pub fn total(c: &RewardConfig, terms: &[f64; 7]) -> f64 {
-    let w = [c.w_p, c.w_v, c.w_e, c.w_root, c.w_com, c.w_cop, c.w_torque];
+pub fn total(c: &RewardConfig, terms: &[f64; NUM_TERMS]) -> f64 {
+    let w = [c.w_p, c.w_v, c.w_e, c.w_root, c.w_com, c.w_cop, c.w_torque, c.w_slip];
     w.iter().zip(terms).map(|(w, r)| w * r).sum()
 }
 
@@ -110,7 +130,10 @@ mod tests {
     fn hand_computed_terms() {
         let cfg = EnvConfig::resolve("case1", "").unwrap();
         let (c, s) = (&cfg.reward, &cfg.stable_region);
-        let e = Errors { pose: 0.1, velocity: 2.0, end_effector: 0.001, root_pos: 0.002, root_rot: 0.01, com: 0.0005, torque: 5000.0 };
+        let mut c = c.clone();
+        c.w_slip = 0.3;
+        let c = &c;
+        let e = Errors { pose: 0.1, velocity: 2.0, end_effector: 0.001, root_pos: 0.002, root_rot: 0.01, com: 0.0005, torque: 5000.0, slip: 0.0004 };
         let cops = [[0.01, -0.02], [0.05, 0.0]]; // the right foot is 5 cm lateral: outside S (3.5 cm)
         let t = terms(c, s, &e, &cops, &[true, true]);
         let want = [
@@ -121,11 +144,12 @@ mod tests {
             (-40.0f64 * 0.0005).exp(),
             0.5 * (-200.0f64 * (0.0001 + 0.0004)).exp(),
             (-2.0e-5f64 * 5000.0).exp(),
+            (-1000.0f64 * 0.0004).exp(),
         ];
-        for k in 0..7 {
+        for k in 0..NUM_TERMS {
             assert!((t[k] - want[k]).abs() < 1e-12, "term {k}: {} vs {}", t[k], want[k]);
         }
-        let w = [0.8, 0.1, 0.7, 0.7, 0.4, 0.8, 0.1];
+        let w = [0.8, 0.1, 0.7, 0.7, 0.4, 0.8, 0.1, 0.3];
         let r: f64 = w.iter().zip(&want).map(|(a, b)| a * b).sum();
         assert!((total(c, &t) - r).abs() < 1e-12);
     }
