@@ -76,13 +76,14 @@ def test_a_killed_worker_is_restarted_and_training_goes_on(tmp_path):
     pids = sampling.worker_pids()
     killed = threading.Event()
 
-    def kill_during_the_next_rollout(runner, scalars):
+    def kill_before_the_next_rollout(runner, scalars):
         if runner.num_updates == 1:  # the second rollout starts as soon as this returns
-            threading.Timer(0.3, lambda: (os.kill(pids[1], signal.SIGKILL), killed.set())).start()
+            os.kill(pids[1], signal.SIGKILL)
+            killed.set()
 
     try:
         runner = OnPolicyRunner(spaces_env(cfg), cfg, tmp_path, progress=False, sampling=sampling,
-                                on_update=kill_during_the_next_rollout)
+                                on_update=kill_before_the_next_rollout)
         out = runner.learn()
         new_pids = sampling.worker_pids()
     finally:
