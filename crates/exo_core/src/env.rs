@@ -430,7 +430,8 @@ impl ExoEnv {
         let frame = self.sense();
         self.frames = [frame; RING];
         self.info = StepInfo::default();
-        self.fill_info(FallReason::None, 0.0);
+        let start = self.foot_start;
+        self.fill_info(FallReason::None, &start);
         Ok(())
     }
 
@@ -573,9 +574,7 @@ impl ExoEnv {
         let terminated = reason != FallReason::None;
         self.info.torque = torque_sum.map(|t| t / n as f64);
         self.info.torque_peak = torque_peak;
-        let control_dt = 1.0 / self.cfg.sim.control_hz;
-        let slip = self.soles().iter().zip(&soles_before).map(|(p, p0)| ((p.xy() - p0.xy()) / control_dt).norm_squared()).sum();
-        self.fill_info(reason, slip);
+        self.fill_info(reason, &soles_before);
         let r = if terminated { 0.0 } else { reward::total(&self.cfg.reward, &self.info.reward_terms) };
         let truncated = !terminated && self.step >= self.episode_steps();
         Ok((r, terminated, truncated))
@@ -611,8 +610,9 @@ impl ExoEnv {
         FallReason::None
     }
 
-    /// Fills `self.info` at this instant; `slip` is [`reward::Errors::slip`] over the step that led here.
-    fn fill_info(&mut self, reason: FallReason, slip: f64) {
+    /// Fills `self.info` at this instant; `soles_before` are the sole centres a control step
+    /// earlier (the slip term's), at a reset the soles themselves.
+    fn fill_info(&mut self, reason: FallReason, soles_before: &[Vector3<f64>; NUM_FEET]) {
         let w = &self.world;
         let r = self.table.at(self.phase0 + self.step);
         let pelvis = w.link_pose(0);
@@ -627,6 +627,7 @@ impl ExoEnv {
         let feet_world = self.model.feet.map(|f| w.link_pose(f).translation.vector);
         let feet = reward::feet_in_pelvis(&pelvis, &feet_world);
         let (root_pos, root_rot) = reward::root_errors(&pelvis, &r.root);
+        let soles = self.soles();
         let errors = Errors {
             pose: reward::sq_dist(&q, &r.q),
             velocity: reward::sq_dist(&v, &r.qdot),
@@ -635,10 +636,9 @@ impl ExoEnv {
             root_rot,
             com: (exo_com - r.com).norm_squared(),
             torque: reward::torque_error(&tau),
-            slip,
+            slip: reward::slip_error(soles_before, &soles, 1.0 / self.cfg.sim.control_hz),
         };
         let loaded = cops.map(|c| c.loaded);
-        let soles = self.soles();
         let travel = self.foot_travel(&soles);
         let info = &mut self.info;
         info.reward_terms = reward::terms(&self.cfg.reward, &self.cfg.stable_region, &errors, &offsets, &loaded);

@@ -116,6 +116,12 @@ pub fn feet_in_pelvis(pelvis: &Isometry3<f64>, feet_world: &[Vector3<f64>; 2]) -
     feet_world.map(|p| pelvis.inverse_transform_vector(&(p - pelvis.translation.vector)))
 }
 
+/// The slip error: both feet's horizontal speed² between sole centres `before` and `after` one
+/// control step of `dt` seconds, (m/s)².
+pub fn slip_error(before: &[Vector3<f64>; 2], after: &[Vector3<f64>; 2], dt: f64) -> f64 {
+    before.iter().zip(after).map(|(p0, p)| ((p.xy() - p0.xy()) / dt).norm_squared()).sum()
+}
+
 /// Convenience for the torque error.
 pub fn torque_error(tau: &[f64; NUM_JOINTS]) -> f64 {
     tau.iter().map(|t| t * t).sum()

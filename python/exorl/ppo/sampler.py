@@ -199,10 +199,7 @@ class RolloutSampler:
         obs = normalize(self.obs)
         eps, fresh = noise[0], torch.ones(self.num_envs, dtype=torch.bool, device=device)
         for t in range(storage.num_steps):
-            if self.noise_correlation:
-                eps = correlate(noise[t], eps, fresh, self.noise_correlation)
-            else:
-                eps = noise[t]
+            eps = correlate(noise[t], eps, fresh, self.noise_correlation)
             actions, log_probs, values = policy.act(obs, eps)
             env_actions = np.clip(actions.cpu().numpy(), self.action_low, self.action_high)
             (next_obs, rewards, terminated, truncated, infos), seconds = yield env_actions
