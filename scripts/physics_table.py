@@ -102,8 +102,8 @@ def success_cells(s: dict) -> str:
     first = s["peak_abs_torque"]["first_cycle"]["median_env"]
     largest = max(s["peak_abs_torque"]["overall"]["max"].values())
     rms = s["rms_tracking_error"]
-    return (f"{s['fall_rate']:.3f} | {cop['left']:.3f} / {cop['right']:.3f} | {largest:.0f} | "
-            f"{max(first.values()):.0f} | {first['knee_l']:.1f} / {first['knee_r']:.1f} | "
+    return (f"{s['fall_rate']:.3f} | {cop['left']:.3f} / {cop['right']:.3f} | {largest:.2f} | "
+            f"{max(first.values()):.2f} | {first['knee_l']:.1f} / {first['knee_r']:.1f} | "
             f"{sum(rms.values()) / len(rms):.4f}")
 
 

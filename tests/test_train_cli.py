@@ -215,3 +215,21 @@ def test_validate_picks_a_checkpoint_and_ship_writes_a_policy_folder(tmp_path):
     summary = json.loads((dest / "tiny" / "summary.json").read_text())
     assert (summary["seed"], summary["randomization"], summary["protocol"]) == (2024, "test", "success")
     assert summary == json.loads((dest / "tiny" / "eval" / "summary.json").read_text())
+
+
+def test_the_tracking_rule_picks_the_closest_tracker_no_worse_than_pd_tracking(capsys):
+    # Case 1's rule: a checkpoint must match PD tracking on falls, CoP, torques and tracking, and
+    # the closest tracker among those wins, even over one that tracks closer with a higher peak.
+    from exorl.validate import pick
+
+    pd = dict(name="pd-reference", fall_rate=0.0, cop_left=1.0, cop_right=1.0, cop_both=1.0, reward_mean=3.0,
+              largest_torque_Nm=25.0, median_peak_Nm=21.0, rms_tracking_error=0.0446)
+    rows = [pd | dict(name="a", rms_tracking_error=0.0445),
+            pd | dict(name="b", rms_tracking_error=0.0440, median_peak_Nm=21.2),
+            pd | dict(name="c", rms_tracking_error=0.0444, cop_left=0.999, reward_mean=3.1),
+            pd | dict(name="d", rms_tracking_error=0.0447)]
+    assert pick(rows, "tracking", pd)["name"] == "a"
+    assert pick(rows[1:], "tracking", pd) is None
+    assert pick(rows)["name"] == "c"  # the balance rule: the same falls and CoP, then reward
+    assert main(["validate", "no-run-needed", "--rule", "tracking", "--no-baseline"]) == 2
+    assert "--rule tracking compares with PD tracking" in capsys.readouterr().err
