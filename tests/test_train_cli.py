@@ -171,6 +171,13 @@ def test_init_from_refuses_resume_a_missing_file_and_another_action_interface(tm
     assert train("--total-steps", ROLLOUT, "--out", tmp_path / "b", "--init-from", ckpt,
                  "--env", "action_mode=absolute") == 2
     assert "action.mode" in capsys.readouterr().err
+    # a named interface key may change (a faster action filter), and only an interface key
+    assert train("--total-steps", ROLLOUT, "--out", tmp_path / "f", "--init-from", ckpt,
+                 "--env", "action.filter_cutoff_hz=10", "--allow-interface-change", "action.filter_cutoff_hz") == 0
+    assert tomllib.loads((tmp_path / "f" / "config.toml").read_text())["env"]["action"]["filter_cutoff_hz"] == 10
+    assert train("--total-steps", ROLLOUT, "--out", tmp_path / "g", "--init-from", ckpt,
+                 "--allow-interface-change", "reward.w_cop") == 2
+    assert "not an interface key: reward.w_cop" in capsys.readouterr().err
     assert train("--total-steps", ROLLOUT, "--out", tmp_path / "c", "--init-from", ckpt,
                  "--ppo", "actor_hidden=[16]") == 2
     assert "does not fit" in capsys.readouterr().err

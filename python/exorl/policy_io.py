@@ -12,6 +12,7 @@ evaluation condition and free.
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -131,14 +132,18 @@ def training_overrides(training: TrainingEnv) -> dict[str, Any]:
     return overrides
 
 
-def check_interface(checkpoint: str | Path, training: TrainingEnv, env_config: dict[str, Any]) -> None:
-    """Raise ``EvaluationError`` listing every ``INTERFACE_KEYS`` entry whose value differs between
-    the training env (when known) and ``env_config`` (a resolved config)."""
+def check_interface(checkpoint: str | Path, training: TrainingEnv, env_config: dict[str, Any],
+                    allowed: Sequence[str] = ()) -> None:
+    """Raise ``EvaluationError`` listing every ``INTERFACE_KEYS`` entry, except those in ``allowed``,
+    whose value differs between the training env (when known) and ``env_config`` (a resolved
+    config); an ``allowed`` key that is not an interface key is an error too."""
+    if unknown := [k for k in allowed if k not in INTERFACE_KEYS]:
+        raise EvaluationError(f"not an interface key: {', '.join(unknown)} (the keys: {', '.join(INTERFACE_KEYS)})")
     if training.resolved is None:
         return
     want, have = flat(training.resolved), flat(env_config)
     diffs = [f"{k}: trained with {want[k]!r}, this env has {have.get(k)!r}"
-             for k in INTERFACE_KEYS if k in want and want[k] != have.get(k)]
+             for k in INTERFACE_KEYS if k in want and k not in allowed and want[k] != have.get(k)]
     if diffs:
         raise EvaluationError(
             f"checkpoint {checkpoint} was trained on another env config ({training.source}): "

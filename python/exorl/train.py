@@ -11,7 +11,7 @@ single-process run with as many envs.
 ``--init-from CHECKPOINT`` starts a new run (a fine-tune) from another run's checkpoint or a shipped
 ``policy.pt``: its networks, action std and normaliser, its preset and PPO settings (env overrides
 included) unless given, a fresh optimiser and counters; the env must keep the checkpoint's interface
-(``exorl.policy_io.INTERFACE_KEYS``).
+(``exorl.policy_io.INTERFACE_KEYS``), except the keys ``--allow-interface-change`` names.
 
 Threads: the env steps its envs on ``--env-threads`` rayon threads (0 = one per core) and torch uses
 ``--torch-threads`` (default 1) for inference and updates. The two phases alternate, so the env gets
@@ -71,6 +71,9 @@ class TrainOptions:
     init_from: str | None = field(default=None, metadata={
         "help": "start a new run from this checkpoint (a model_*.pt or a shipped policy.pt): its networks, "
                 "action std and normaliser, its preset and PPO settings unless given; fresh optimiser and counters"})
+    allow_interface_change: list[str] = field(default_factory=list, metadata={
+        "help": "with --init-from: interface keys the fine-tune may change (e.g. action.filter_cutoff_hz); "
+                "the others must match the checkpoint's"})
     seed: int | None = field(default=None, metadata={
         "help": "seed of torch and of the envs (default 0; with --resume, the run's)"})
     env: list[str] = field(default_factory=list, metadata={
@@ -328,7 +331,8 @@ def run(opts: TrainOptions) -> int:
         if plan.init is not None:
             from exorl.policy_io import check_interface, find_training_env
 
-            check_interface(opts.init_from, find_training_env(opts.init_from, plan.init), env_config)
+            check_interface(opts.init_from, find_training_env(opts.init_from, plan.init), env_config,
+                            allowed=opts.allow_interface_change)
         plan.out.mkdir(parents=True, exist_ok=True)
         meta = {"config": plan.config, "preset": plan.preset, "seed": plan.seed,
                 "command": shlex.join(["exorl", "train", *sys.argv[2:]]) if sys.argv[1:2] == ["train"] else "",
