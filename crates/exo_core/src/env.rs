@@ -14,7 +14,7 @@ use crate::cop::Cop;
 use crate::error::Result;
 use crate::model::{JointKind, Model};
 use crate::motion::RefTable;
-use crate::names::{FORCE_BODIES, REWARD_TERMS, HUMAN_FOLLOWS, HUMAN_LINKS, MIRRORED_JOINT, NUM_FEET, NUM_FORCE_BODIES, NUM_JOINTS, SENSORS_PER_FOOT};
+use crate::names::{FORCE_BODIES, HUMAN_FOLLOWS, HUMAN_LINKS, MIRRORED_JOINT, NUM_FEET, NUM_FORCE_BODIES, NUM_JOINTS, NUM_REWARD_TERMS, SENSORS_PER_FOOT};
 use crate::perturb::Perturbation;
 use crate::randomize::Sample;
 use crate::reward::{self, Errors};
@@ -177,8 +177,8 @@ pub struct StepInfo {
     pub target: [f64; NUM_JOINTS],
     /// Reference joint angles at this step, rad.
     pub ref_pos: [f64; NUM_JOINTS],
-    /// Unweighted reward terms (p, v, e, root, com, cop, torque).
-    pub reward_terms: [f64; REWARD_TERMS.len()],
+    /// Unweighted reward terms, in [`crate::names::REWARD_TERMS`] order.
+    pub reward_terms: [f64; NUM_REWARD_TERMS],
     /// Perturbation forces (hip, femur l/r, tibia l/r), world frame, N.
     pub perturbation_forces: [[f64; 3]; NUM_FORCE_BODIES],
     /// Strap forces (pelvis, femur l/r, tibia l/r) on the exoskeleton, N; zero without the human.
@@ -271,7 +271,7 @@ pub fn info_fields(links: usize) -> Vec<InfoField> {
         f("torque_peak", &[joints], "N·m", "joint axes", Step, "applied joint torque of largest magnitude within the control interval"),
         f("target", &[joints], "rad", "joint axes", Step, "filtered PD targets at the end of the step"),
         f("ref_pos", &[joints], "rad", "joint axes", Step, "reference joint angles at this step"),
-        f("reward_terms", &[REWARD_TERMS.len()], "1", "", Step, "unweighted reward terms (REWARD_TERMS order)"),
+        f("reward_terms", &[NUM_REWARD_TERMS], "1", "", Step, "unweighted reward terms (REWARD_TERMS order)"),
         f("perturbation_forces", &[bodies, 3], "N", "world", Step, "pushes on the FORCE_BODIES (at their centres of mass)"),
         f("strap_forces", &[bodies, 3], "N", "world", Step, "the human's forces on the FORCE_BODIES at the pelvis spring and the straps (zero without the human)"),
         f("human_link_pos", &[humans, 3], "m", "world", Step, "HUMAN_LINKS frame origins (zero without the human)"),

@@ -27,8 +27,10 @@ pub const FEET: [&str; NUM_FEET] = ["foot_l", "foot_r"];
 pub const SENSORS: [&str; SENSORS_PER_FOOT] =
     ["sensor_front_left", "sensor_front_right", "sensor_back_left", "sensor_back_right"];
 
+/// Number of [`REWARD_TERMS`].
+pub const NUM_REWARD_TERMS: usize = 8;
 /// Reward terms, in the order of `reward_terms` arrays.
-pub const REWARD_TERMS: [&str; 8] = ["p", "v", "e", "root", "com", "cop", "torque", "slip"];
+pub const REWARD_TERMS: [&str; NUM_REWARD_TERMS] = ["p", "v", "e", "root", "com", "cop", "torque", "slip"];
 
 /// Number of [`FORCE_BODIES`].
 pub const NUM_FORCE_BODIES: usize = 5;

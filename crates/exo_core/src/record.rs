@@ -858,6 +858,7 @@ fn schema(name: &str) -> Option<Value> {
 mod tests {
     use super::*;
     use crate::batch::BatchEnv;
+    use crate::names::NUM_REWARD_TERMS;
     use mcap::read::{MessageStream, Summary};
 
     /// A `steps`-step recording of `preset`'s environment 0 stepped with zero actions (residual).
@@ -950,7 +951,7 @@ mod tests {
             time: 0.0, reward: 0.0, action: &zeros[..NUM_JOINTS], joint_pos: &zeros[..8], joint_vel: &zeros[..8],
             ref_pos: &zeros[..8], target: &zeros[..8], torque: &zeros[..8], sensor_forces: &zeros[..24], cop: &zeros[..4],
             cop_world: &zeros[..6], cop_loaded: &zeros[..2], cop_in_region: &zeros[..2], com: &zeros[..3],
-            reward_terms: &zeros[..REWARD_TERMS.len()], perturbation_forces: &zeros[..15], strap_forces: &zeros[..15],
+            reward_terms: &zeros[..NUM_REWARD_TERMS], perturbation_forces: &zeros[..15], strap_forces: &zeros[..15],
             human_link_pos: &zeros[..21], human_link_quat: &zeros[..28], link_poses: &zeros[..7 * rec.links()],
         };
         rec.write_step(&step).unwrap();

@@ -3,10 +3,7 @@
 //! Terms are reported in [`crate::names::REWARD_TERMS`] order.
 
 use crate::config::{RewardConfig, StableRegion};
-use crate::names::{NUM_JOINTS, REWARD_TERMS};
-
-/// Number of reward terms.
-pub const NUM_TERMS: usize = REWARD_TERMS.len();
+use crate::names::{NUM_JOINTS, NUM_REWARD_TERMS};
 use rapier3d::na::{Isometry3, Vector3};
 
 /// The squared errors each term is computed from.
@@ -85,7 +82,7 @@ pub fn reward_slip(c: &RewardConfig, e: &Errors) -> f64 {
 }
 
 /// All terms, unweighted, in [`crate::names::REWARD_TERMS`] order.
-pub fn terms(c: &RewardConfig, region: &StableRegion, e: &Errors, cops: &[[f64; 2]; 2], loaded: &[bool; 2]) -> [f64; NUM_TERMS] {
+pub fn terms(c: &RewardConfig, region: &StableRegion, e: &Errors, cops: &[[f64; 2]; 2], loaded: &[bool; 2]) -> [f64; NUM_REWARD_TERMS] {
     [
         reward_p(c, e),
         reward_v(c, e),
@@ -99,7 +96,7 @@ pub fn terms(c: &RewardConfig, region: &StableRegion, e: &Errors, cops: &[[f64; 
 }
 
 /// The weighted sum `r = sum w_i r_i`.
-pub fn total(c: &RewardConfig, terms: &[f64; NUM_TERMS]) -> f64 {
+pub fn total(c: &RewardConfig, terms: &[f64; NUM_REWARD_TERMS]) -> f64 {
     let w = [c.w_p, c.w_v, c.w_e, c.w_root, c.w_com, c.w_cop, c.w_torque, c.w_slip];
     w.iter().zip(terms).map(|(w, r)| w * r).sum()
 }
@@ -152,7 +149,7 @@ mod tests {
             (-2.0e-5f64 * 5000.0).exp(),
             (-1000.0f64 * 0.0004).exp(),
         ];
-        for k in 0..NUM_TERMS {
+        for k in 0..NUM_REWARD_TERMS {
             assert!((t[k] - want[k]).abs() < 1e-12, "term {k}: {} vs {}", t[k], want[k]);
         }
         let w = [0.8, 0.1, 0.7, 0.7, 0.4, 0.8, 0.1, 0.3];

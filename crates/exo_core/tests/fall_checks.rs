@@ -50,7 +50,7 @@ fn the_slip_term_scores_the_feet_horizontal_speed_that_the_info_reports() {
     let cfg = EnvConfig::resolve("case2", overrides).unwrap();
     let (sigma, dt) = (cfg.reward.sigma_slip, 1.0 / cfg.sim.control_hz);
     let slip = exo_core::names::REWARD_TERMS.iter().position(|&t| t == "slip").unwrap();
-    let terms = exo_core::names::REWARD_TERMS.len();
+    let terms = exo_core::names::NUM_REWARD_TERMS;
     let mut b = BatchEnv::new(cfg, n, 11).unwrap();
     let zero = vec![0.0f32; n * 8];
     let (mut rew, mut term, mut trunc) = (vec![0.0; n], vec![false; n], vec![false; n]);
