@@ -28,6 +28,7 @@ from pathlib import Path
 
 import exorl
 from exorl.evaluate import EvaluateOptions, summary_of
+from exorl.validate import row
 
 #: The success protocol of presets.toml, without figures or MCAP.
 SUCCESS = dict(protocol="success", figures=False, mcap=False, progress=False)
@@ -98,13 +99,11 @@ def pad_cells(s: dict) -> str:
 
 
 def success_cells(s: dict) -> str:
-    cop = s["cop_in_region_fraction"]
+    r = row("", s)
     first = s["peak_abs_torque"]["first_cycle"]["median_env"]
-    largest = max(s["peak_abs_torque"]["overall"]["max"].values())
-    rms = s["rms_tracking_error"]
-    return (f"{s['fall_rate']:.3f} | {cop['left']:.3f} / {cop['right']:.3f} | {largest:.2f} | "
-            f"{max(first.values()):.2f} | {first['knee_l']:.1f} / {first['knee_r']:.1f} | "
-            f"{sum(rms.values()) / len(rms):.4f}")
+    return (f"{r['fall_rate']:.3f} | {r['cop_left']:.3f} / {r['cop_right']:.3f} | {r['largest_torque_Nm']:.2f} | "
+            f"{r['median_peak_Nm']:.2f} | {first['knee_l']:.1f} / {first['knee_r']:.1f} | "
+            f"{r['rms_tracking_error']:.4f}")
 
 
 HEADERS = {
