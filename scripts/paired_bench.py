@@ -1,12 +1,12 @@
 """Env-steps/s of two exorl builds, thread counts or process counts, timed in alternating slices.
 
 On a shared, noisy machine two benchmarks run one after the other see different machines; here two
-worker processes, each holding a built batch, step in turns of ``--slice-s`` seconds, so both see the
-same noise. Each worker imports exorl from its own ``PYTHONPATH`` (an empty one is this checkout's
+worker processes, each holding a built batch, step in turns of ``--slice-s`` seconds (0.05 unless
+told: the host's share of the second core changes within half a second), so both see the same noise. Each worker imports exorl from its own ``PYTHONPATH`` (an empty one is this checkout's
 build) and steps ``--envs`` envs (16 unless told) of zero residual actions on the elastic pads, the loop of
 docs/research/2026-12-21-speed-after-0004.md, which any build since bf7fde9 accepts.
 
-usage: python scripts/paired_bench.py A B [--configs case1 case3] [--envs 16] [--slices 40] [--slice-s 0.5]
+usage: python scripts/paired_bench.py A B [--configs case1 case3] [--envs 16] [--slices 400] [--slice-s 0.05]
   A, B: [Nx]PYTHONPATH:THREADS, e.g. ../old/python:1 :1 (the old build against this one on one thread),
   :1 :2 (this build, one thread against two) or :1 2x:1 (one process against two processes of one
   thread each stepping at once, their env-steps summed: the machine's ceiling for two threads)
@@ -98,8 +98,8 @@ def main() -> int:
     p.add_argument("b", help="[Nx]PYTHONPATH:THREADS of the second build")
     p.add_argument("--configs", nargs="+", default=["case1", "case3"])
     p.add_argument("--envs", type=int, default=16, help="envs of each batch")
-    p.add_argument("--slices", type=int, default=40, help="turns each")
-    p.add_argument("--slice-s", type=float, default=0.5, help="seconds per turn")
+    p.add_argument("--slices", type=int, default=400, help="turns each")
+    p.add_argument("--slice-s", type=float, default=0.05, help="seconds per turn")
     args = p.parse_args()
     print(f"{args.envs} envs, elastic pads, {args.slices} turns of {args.slice_s} s each")
     print("| preset | A | A env-steps/s | B | B env-steps/s | B / A | slices' B / A, quartiles |")

@@ -2,6 +2,10 @@
 //!
 //! Each environment owns its world and random generator, so results do not depend on the
 //! thread count or scheduling: a batch is reproducible bit for bit for a given seed.
+//!
+//! Each environment is its own rayon task ([`ENVS_PER_TASK`]), so a thread that runs out of
+//! work takes the next environment from the other's share instead of waiting at the end of the
+//! batch step for a whole chunk to finish.
 
 use crate::config::EnvConfig;
 use crate::env::{info_fields, Cadence, ExoEnv, InfoField, StepInfo, OBS_DIM};
@@ -16,6 +20,11 @@ use std::sync::Arc;
 
 /// Most environments in one batch: each holds its own world (about 80 kB).
 pub const MAX_NUM_ENVS: usize = 65_536;
+
+/// Environments per rayon task: one, so that no thread waits while another still holds several
+/// environments it has not started (rayon's adaptive split leaves runs of up to a quarter of the
+/// batch that only the thread holding them steps).
+const ENVS_PER_TASK: usize = 1;
 
 /// One environment with what its last step produced.
 struct Slot {
@@ -150,7 +159,7 @@ impl BatchEnv {
         self.check_open()?;
         let first = self.first;
         self.pool.install(|| {
-            self.slots.par_iter_mut().enumerate().try_for_each(|(i, s)| {
+            self.slots.par_iter_mut().with_max_len(ENVS_PER_TASK).enumerate().try_for_each(|(i, s)| {
                 s.env.reset(seed.map(|x| env_seed(x, first + i)))?;
                 s.final_info = None;
                 s.episode_changed = true;
@@ -175,7 +184,7 @@ impl BatchEnv {
             return Err(ExoError::NonFinite { what: "actions", index: i, value: actions[i] as f64 });
         }
         self.pool.install(|| {
-            self.slots.par_iter_mut().zip(actions.par_chunks(NUM_JOINTS)).for_each(|(s, a)| {
+            self.slots.par_iter_mut().zip(actions.par_chunks(NUM_JOINTS)).with_max_len(ENVS_PER_TASK).for_each(|(s, a)| {
                 s.error = None;
                 // The step after an autoreset shows the new episode's per-episode values.
                 s.episode_changed = s.final_info.take().is_some();
