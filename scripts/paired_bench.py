@@ -2,9 +2,10 @@
 
 On a shared, noisy machine two benchmarks run one after the other see different machines; here two
 worker processes, each holding a built batch, step in turns of ``--slice-s`` seconds (0.05 unless
-told: the host's share of the second core changes within half a second), so both see the same noise. Each worker imports exorl from its own ``PYTHONPATH`` (an empty one is this checkout's
-build) and steps ``--envs`` envs (16 unless told) of zero residual actions on the elastic pads, the loop of
-docs/research/2026-12-21-speed-after-0004.md, which any build since bf7fde9 accepts.
+told: the host's share of the second core changes within half a second), so both see the same
+noise. Each worker imports exorl from its own ``PYTHONPATH`` (an empty one is this checkout's
+build) and steps ``--envs`` envs (16 unless told) of zero residual actions on the elastic pads, the
+loop of docs/research/2026-12-21-speed-after-0004.md, which any build since bf7fde9 accepts.
 
 usage: python scripts/paired_bench.py A B [--configs case1 case3] [--envs 16] [--slices 400] [--slice-s 0.05]
   A, B: [Nx]PYTHONPATH:THREADS, e.g. ../old/python:1 :1 (the old build against this one on one thread),

@@ -34,20 +34,24 @@ fn batch(preset: &str, threads: usize) -> (BatchEnv, usize) {
 /// idle batch's pool threads (which spin for a while after a batch step) have gone to sleep.
 const TURN_S: f64 = 0.05;
 
-/// Steps `batches` in turns of [`TURN_S`] each, for 3 s in all, or `fixed_steps` batch steps
-/// each in one turn; returns each batch's seconds per batch step.
+/// Steps `batches` in turns of [`TURN_S`] each for 3 s in all, or, with `fixed_steps`, in one
+/// turn of that many batch steps each; returns each batch's seconds per batch step.
 fn alternate(batches: &mut [BatchEnv], fixed_steps: Option<usize>) -> Vec<f64> {
     let zeros = vec![0.0f32; NUM_ENVS * 8];
     let mut spent = vec![(0usize, 0.0f64); batches.len()];
     let start = Instant::now();
-    while fixed_steps.map_or(start.elapsed().as_secs_f64() < 3.0, |_| spent[0].0 == 0) {
+    loop {
         for (b, (steps, seconds)) in batches.iter_mut().zip(&mut spent) {
-            let turn = Instant::now();
-            while fixed_steps.map_or(turn.elapsed().as_secs_f64() < TURN_S, |n| *steps < n) {
+            let (turn, mut turn_steps) = (Instant::now(), 0);
+            while fixed_steps.map_or(turn.elapsed().as_secs_f64() < TURN_S, |n| turn_steps < n) {
                 b.step(&zeros).expect("step");
-                *steps += 1;
+                turn_steps += 1;
             }
+            *steps += turn_steps;
             *seconds += turn.elapsed().as_secs_f64();
+        }
+        if fixed_steps.is_some() || start.elapsed().as_secs_f64() >= 3.0 {
+            break;
         }
     }
     spent.iter().map(|&(steps, seconds)| seconds / steps as f64).collect()
